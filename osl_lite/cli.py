@@ -1,0 +1,228 @@
+"""The `osl-lite` command.
+
+A wrong name, option or config file ends with one line on stderr that says what is
+valid, and exit status 2; never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """A user mistake: printed as one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line instead of usage + message
+        raise UsageError(f"{message} (see {self.prog} --help)")
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenario", default="fusion-turbulent-v1", help="scenario id (see `osl-lite scenarios`)")
+    p.add_argument("--method", default="fusion", help="method (see `osl-lite methods`)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (first seed for trials)")
+    p.add_argument("--config", type=Path, help="TOML file with [controller.*] / [scenario.*]")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="osl-lite", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("sim", help="one simulated search")
+    _add_common(p)
+    p.add_argument("--start", type=int, default=0, help="index of the scenario's start pose")
+    p.add_argument("--out", type=Path, default=Path("runs/sim"), help="folder for the log")
+
+    p = sub.add_parser("trials", help="repeated simulated searches")
+    _add_common(p)
+    p.add_argument("--trials", type=int, required=True, help="number of trials")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    p.add_argument("--json", type=Path, help="write the summary JSON here")
+
+    p = sub.add_parser("experiment", help="a paper's whole experiment")
+    p.add_argument("experiment", nargs="?", default="fusion-table3")
+    p.add_argument("--trials", type=int, default=100, help="trials per cell")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--config", type=Path)
+    p.add_argument("--json", type=Path, help="write all summaries here")
+
+    sub.add_parser("scenarios", help="list the scenarios")
+    sub.add_parser("methods", help="list the methods")
+
+    p = sub.add_parser("bench", help="latency and speed benchmarks")
+    p.add_argument("--json", type=Path, help="write the results here")
+    return parser
+
+
+def _overrides(path: Path | None) -> tuple[dict[str, Any], dict[str, Any]]:
+    from osl_lite.config import load_controller_config, read_toml, split_sections
+
+    if path is None:
+        return {}, {}
+    controller_part, scenario_part = split_sections(read_toml(path))
+    load_controller_config(controller_part)  # fail now, naming the key
+    return controller_part, scenario_part
+
+
+def _check_method(method: str) -> None:
+    from osl_lite.arbiter import METHODS
+
+    if method not in METHODS:
+        raise UsageError(f"unknown method '{method}': valid are {', '.join(METHODS)}")
+
+
+def _scenario(scenario_id: str, overrides: dict[str, Any]):
+    from osl_lite.sim.scenarios import SCENARIOS
+    from osl_lite.trials import resolve_scenario
+
+    if scenario_id not in SCENARIOS:
+        raise UsageError(f"unknown scenario '{scenario_id}': valid are {', '.join(SCENARIOS)}")
+    return resolve_scenario(scenario_id, overrides)
+
+
+def _positive(name: str, value: int | None) -> None:
+    if value is not None and value < 1:
+        raise UsageError(f"--{name} must be a positive integer, got {value}")
+
+
+def cmd_sim(args: argparse.Namespace) -> int:
+    from osl_lite.trials import controller_config_for, run_trial
+
+    controller_part, scenario_part = _overrides(args.config)
+    _check_method(args.method)
+    scenario = _scenario(args.scenario, scenario_part)
+    if not 0 <= args.start < len(scenario.starts):
+        raise UsageError(f"--start must be in 0..{len(scenario.starts) - 1}, got {args.start}")
+    config = controller_config_for(scenario, controller_part)
+    args.out.mkdir(parents=True, exist_ok=True)
+    log_path = args.out / "steps.csv"
+    result, report = run_trial(scenario, args.method, config, args.seed, args.start,
+                               log_path=str(log_path))
+    print(f"{scenario.id} {args.method} seed {args.seed} start {args.start}: {result.outcome} "
+          f"in {result.time_s:.1f} s, travelled {result.distance_m:.2f} m, "
+          f"{report.overruns} overrun steps")
+    shares = ", ".join(f"{k} {100 * v / report.steps:.0f} %"
+                       for k, v in sorted(report.behaviour_steps.items()))
+    print(f"behaviours: {shares}")
+    print(f"step log: {log_path}")
+    try:
+        from osl_lite.plot import plot_trajectory
+    except ImportError:
+        print("trajectory picture skipped: matplotlib is not installed (pip install .[plot])")
+    else:
+        picture = plot_trajectory(scenario, log_path, args.out / "trajectory.png",
+                                  title=f"{scenario.id} / {args.method} / seed {args.seed}")
+        print(f"trajectory: {picture}")
+    return 0
+
+
+def cmd_trials(args: argparse.Namespace) -> int:
+    from osl_lite.trials import controller_config_for, run_trials, summarise, table3_rows
+
+    _positive("trials", args.trials)
+    _positive("workers", args.workers)
+    controller_part, scenario_part = _overrides(args.config)
+    _check_method(args.method)
+    scenario = _scenario(args.scenario, scenario_part)
+    config = controller_config_for(scenario, controller_part)
+    results = run_trials(scenario, args.method, config, args.trials, args.seed, args.workers)
+    summary = summarise(scenario, args.method, results)
+    if args.json:
+        _write_json(args.json, summary)
+        print(f"wrote {args.json}")
+    else:
+        print(table3_rows([summary]))
+    return 0
+
+
+def cmd_experiment(args: argparse.Namespace) -> int:
+    from osl_lite.experiments import EXPERIMENTS, side_by_side
+    from osl_lite.trials import controller_config_for, run_trials, summarise, table3_rows
+
+    if args.experiment not in EXPERIMENTS:
+        raise UsageError(
+            f"unknown experiment '{args.experiment}': valid are {', '.join(EXPERIMENTS)}"
+        )
+    _positive("trials", args.trials)
+    _positive("workers", args.workers)
+    experiment = EXPERIMENTS[args.experiment]
+    controller_part, scenario_part = _overrides(args.config)
+    summaries = []
+    for scenario_id, method in experiment.cells:
+        scenario = _scenario(scenario_id, scenario_part)
+        config = controller_config_for(scenario, controller_part)
+        results = run_trials(scenario, method, config, args.trials, args.seed, args.workers)
+        summaries.append(summarise(scenario, method, results))
+        print(f"done: {scenario_id} / {method}", file=sys.stderr)
+    print(table3_rows(summaries))
+    print()
+    print(side_by_side(experiment, summaries))
+    if args.json:
+        _write_json(args.json, {"experiment": experiment.id, "trials_per_cell": args.trials,
+                                "seed": args.seed, "cells": summaries})
+        print(f"wrote {args.json}")
+    return 0
+
+
+def cmd_scenarios(_: argparse.Namespace) -> int:
+    from osl_lite.sim.scenarios import SCENARIOS
+
+    for scenario in SCENARIOS.values():
+        print(f"{scenario.id}: {scenario.description}")
+    return 0
+
+
+def cmd_methods(_: argparse.Namespace) -> int:
+    from osl_lite.arbiter import METHODS, describe_method
+
+    for name in METHODS:
+        print(f"{name}: {describe_method(name)}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from osl_lite.bench import run_benchmarks
+
+    results = run_benchmarks()
+    text = json.dumps(results, indent=2)
+    if args.json:
+        _write_json(args.json, results)
+    print(text)
+    return 0
+
+
+def _write_json(path: Path, data: Any) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, indent=2) + "\n")
+
+
+COMMANDS = {
+    "sim": cmd_sim, "trials": cmd_trials, "experiment": cmd_experiment,
+    "scenarios": cmd_scenarios, "methods": cmd_methods, "bench": cmd_bench,
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    from osl_lite.params import ConfigError
+
+    try:
+        args = build_parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except (UsageError, ConfigError) as exc:
+        print(f"osl-lite: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("osl-lite: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

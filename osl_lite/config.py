@@ -1,0 +1,126 @@
+"""The controller's configuration: every tunable value with its unit, bounds and source.
+
+Sources are tagged as in `reference/algorithms.md`: [001] the fusion paper, [lab] the
+lab's public controller for it (SunzidHassan/23_fusion_cp, turtlebot_fusion_nav3.py),
+[TB3] Turtlebot3 / OpenCR firmware values, [G] our own documented estimate.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from osl_lite.params import ConfigError, Params, override, param
+
+
+# Odour detectors by `threshold.kind`: baseline-and-noise (section 3.1) or exponential average.
+THRESHOLD_KINDS: tuple[str, ...] = ("baseline-noise", "ema")
+
+
+@dataclass(frozen=True)
+class RobotLimits(Params):
+    """Waffle Pi limits as the OpenCR firmware enforces them."""
+
+    max_linear_mps: float = param(0.26, "m/s", 0.0, 1.0, "[TB3] spec sheet and teleop clamp")
+    max_angular_radps: float = param(1.82, "rad/s", 0.0, 5.0, "[TB3] spec sheet")
+    max_wheel_mps: float = param(0.2667, "m/s", 0.0, 1.0, "[TB3] ±337 x 0.229 rpm x 2pi x 0.033 m")
+    wheel_separation_m: float = param(0.287, "m", 0.05, 1.0, "[TB3] waffle_pi.yaml")
+    command_step: float = param(0.01, "m/s or rad/s", 0.0, 0.1, "[TB3] int32(v x 100) on the wire")
+
+
+@dataclass(frozen=True)
+class Motion(Params):
+    """Speeds and the heading controller. The paper's 0.5-0.6 m/s exceed the robot's 0.26."""
+
+    cruise_mps: float = param(0.08, "m/s", 0.0, 0.26, "[lab] linear speed in every behaviour")
+    heading_gain_radps_per_deg: float = param(0.03, "rad/s/deg", 0.0, 1.0, "[lab] pid_heading")
+    heading_rate_cap_radps: float = param(0.3, "rad/s", 0.0, 1.82, "[lab] pid_heading clip")
+    avoid_turn_radps: float = param(0.5, "rad/s", 0.0, 1.82, "[001] Algorithm 1")
+    avoid_reverse_mps: float = param(0.08, "m/s", 0.0, 0.26, "[G] 001 says 0.5, above the limit")
+    vision_turn_radps: float = param(0.5, "rad/s", 0.0, 1.82, "[001] equation 2")
+
+
+@dataclass(frozen=True)
+class Threshold(Params):
+    """Adaptive concentration threshold, reference/algorithms.md section 3.1 [G]."""
+
+    baseline_tau_s: float = param(30.0, "s", 0.1, 3600.0, "[G] section 3.1")
+    noise_tau_s: float = param(30.0, "s", 0.1, 3600.0, "[G] section 3.1")
+    kappa: float = param(3.0, "", 0.0, 20.0, "[G] section 3.1")
+    min_margin_adc: float = param(20.0, "ADC counts", 0.0, 1023.0, "[G] 2 % of 10-bit full scale")
+    release_fraction: float = param(0.5, "", 0.0, 1.0, "[G] hysteresis, section 3.1")
+    warmup_s: float = param(2.0, "s", 0.0, 60.0, "[G] baseline learnt before detections count")
+    kind: str = param("baseline-noise", "", None, None, "[G] section 3.1; 'ema' = section 8")
+    ema_weight: float = param(0.5, "", 0.0, 0.99, "[S] Chen & Huang 2020 k, section 8")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.kind not in THRESHOLD_KINDS:
+            valid = ", ".join(THRESHOLD_KINDS)
+            raise ConfigError(f"kind = {self.kind!r} is not a threshold kind: valid are {valid}")
+
+
+@dataclass(frozen=True)
+class Obstacle(Params):
+    threshold_m: float = param(0.75, "m", 0.1, 8.0, "[001] Algorithm 1 thr")
+    beam_halfwidth_deg: float = param(2.0, "deg", 0.0, 10.0, "[G] beams within ± of the angle")
+
+
+@dataclass(frozen=True)
+class Detection(Params):
+    """How long a detection stays valid after the sample that made it."""
+
+    vision_hold_s: float = param(1.0, "s", 0.0, 30.0, "[001] one processed frame per 30 at 30 fps")
+    odour_hold_s: float = param(1.0, "s", 0.0, 30.0, "[G] bridges dips between MOX samples")
+
+
+@dataclass(frozen=True)
+class Declare(Params):
+    """Source declaration by proximity to a known source, as 001 scores a run (benchmarking)."""
+
+    source_x_m: float | None = param(None, "m", -1e3, 1e3, "scenario")
+    source_y_m: float | None = param(None, "m", -1e3, 1e3, "scenario")
+    radius_m: float = param(0.9, "m", 0.0, 10.0, "[001] section 3.6")
+
+
+@dataclass(frozen=True)
+class LoopTiming(Params):
+    rate_hz: float = param(10.0, "Hz", 0.5, 200.0, "[G] design.md; the sensors update at 4 Hz")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    limits: RobotLimits = field(default_factory=RobotLimits)
+    motion: Motion = field(default_factory=Motion)
+    threshold: Threshold = field(default_factory=Threshold)
+    obstacle: Obstacle = field(default_factory=Obstacle)
+    detection: Detection = field(default_factory=Detection)
+    declare: Declare = field(default_factory=Declare)
+    loop: LoopTiming = field(default_factory=LoopTiming)
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file; a missing or malformed file is a ConfigError with the reason."""
+    try:
+        with open(path, "rb") as handle:
+            return tomllib.load(handle)
+    except FileNotFoundError:
+        raise ConfigError(f"config file not found: {path}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file {path} is not valid TOML: {exc}") from None
+
+
+def split_sections(data: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """A config file has [controller.*] tables and an optional [scenario.*] table."""
+    unknown = set(data) - {"controller", "scenario"}
+    if unknown:
+        raise ConfigError(
+            f"unknown top-level key '{sorted(unknown)[0]}': valid are controller, scenario"
+        )
+    return data.get("controller", {}), data.get("scenario", {})
+
+
+def load_controller_config(data: dict[str, Any]) -> ControllerConfig:
+    return override(ControllerConfig(), data, "controller.")

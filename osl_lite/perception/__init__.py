@@ -1,0 +1,1 @@
+"""Perception: from a SensorFrame to the flags and values the behaviours read."""

@@ -1,0 +1,1 @@
+"""The simulator: arena, wind, plume, robot, sensors, scenarios, environment."""
