@@ -66,6 +66,9 @@ class Threshold(Params):
 class Obstacle(Params):
     threshold_m: float = param(0.75, "m", 0.1, 8.0, "[001] Algorithm 1 thr")
     beam_halfwidth_deg: float = param(2.0, "deg", 0.0, 10.0, "[G] beams within ± of the angle")
+    # A 0.22 m disc meets a wall unseen by a ±h front sector when it approaches at less than
+    # asin(0.22 / thr) = 17 deg; Algorithm 1 then drives on. 30 deg leaves a margin.
+    front_halfwidth_deg: float = param(30.0, "deg", 0.0, 90.0, "[G] laser[0] read as a sector")
 
 
 @dataclass(frozen=True)

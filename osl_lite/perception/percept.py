@@ -1,0 +1,143 @@
+"""Perception: one SensorFrame in, one Percept out, with the state that spans frames.
+
+Each sensor runs at its own rate, so a frame carries only what is new. Perception keeps
+the latest wind direction, scan beams and plume box, and the time of the last odour hit,
+and turns them into the flags the arbiter's guards read. All flags False is "nothing
+happening": no source near, no obstacle, no plume seen, no odour.
+
+| flag           | True when                                                          |
+|----------------|--------------------------------------------------------------------|
+| at_source      | declare.source is set and |pose - source| <= declare.radius_m      |
+| obstacle_near  | any of the five beams of the latest scan < obstacle.threshold_m    |
+|                | (front read over ±front_halfwidth_deg, the others ±beam_halfwidth) |
+| plume_visible  | a box was seen and now - its capture time <= vision_hold_s         |
+| odour_detected | now - last odour hit <= odour_hold_s (a hit this step counts)      |
+
+A processed camera frame with no box does not clear the latest box: the hold alone
+expires it. A wind sample without a direction (below the sensor's minimum speed) updates
+the speed and keeps the last direction.
+
+Cost: this runs at 10 Hz on a Raspberry Pi; per step it is plain float arithmetic. numpy
+is touched only when a new scan arrives.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from osl_lite.config import ControllerConfig
+from osl_lite.perception.lidar import NO_RETURNS, BeamReader, Beams
+from osl_lite.perception.threshold import make_detector
+from osl_lite.types import PlumeBox, Pose, SensorFrame
+from osl_lite.wind_convention import downwind_from_reading
+
+
+@dataclass(frozen=True, slots=True)
+class Flags:
+    """What the guards read. Every field False = nothing happening."""
+
+    at_source: bool = False
+    obstacle_near: bool = False
+    plume_visible: bool = False
+    odour_detected: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Percept:
+    """Everything a behaviour may use, at time `t_s` [s]."""
+
+    t_s: float
+    pose: Pose
+    flags: Flags
+    downwind_rad: float | None  # world downwind angle phi of the last valid wind; None = none yet
+    wind_speed_mps: float  # last reported wind speed; 0 before any sample
+    mq3_adc: int
+    threshold_adc: float  # the detector's threshold after this sample
+    odour_hit: bool  # this step's detector output
+    beams_m: Beams  # the five ranges of the latest scan; all +inf before any
+    plume_box: PlumeBox | None  # the latest box seen, however old
+    plume_age_s: float  # now - capture time of that box; +inf when none
+    obstacle_threshold_m: float  # the thr that made obstacle_near, for Algorithm 1
+
+
+class Perception:
+    """Holds the state between frames; `update(frame)` gives this step's Percept."""
+
+    def __init__(self, config: ControllerConfig) -> None:
+        self._detector = make_detector(config.threshold)
+        self._beam_reader = BeamReader(
+            config.obstacle.beam_halfwidth_deg, config.obstacle.front_halfwidth_deg
+        )
+        self._obstacle_m = config.obstacle.threshold_m
+        self._vision_hold_s = config.detection.vision_hold_s
+        self._odour_hold_s = config.detection.odour_hold_s
+        declare = config.declare
+        self._source_xy_m: tuple[float, float] | None = (
+            None
+            if declare.source_x_m is None or declare.source_y_m is None
+            else (declare.source_x_m, declare.source_y_m)
+        )
+        self._radius_sq_m2 = declare.radius_m * declare.radius_m
+        self.reset()
+
+    def reset(self) -> None:
+        self._detector.reset()
+        self._downwind_rad: float | None = None
+        self._wind_speed_mps = 0.0
+        self._beams = NO_RETURNS
+        self._obstacle_near = False
+        self._box: PlumeBox | None = None
+        self._box_t_s = -math.inf
+        self._last_hit_t_s = -math.inf
+
+    def update(self, frame: SensorFrame) -> Percept:
+        t_s = frame.t_s
+        pose = frame.pose
+
+        wind = frame.wind
+        if wind is not None:
+            self._wind_speed_mps = wind.speed_mps
+            if wind.from_body_deg is not None:
+                self._downwind_rad = downwind_from_reading(wind.from_body_deg, pose.yaw_rad)
+
+        if frame.laser is not None:
+            self._beams = self._beam_reader.read(frame.laser)
+            self._obstacle_near = self._beams.nearest_m() < self._obstacle_m
+
+        vision = frame.vision
+        if vision is not None and vision.box is not None and vision.t_s >= self._box_t_s:
+            self._box = vision.box
+            self._box_t_s = vision.t_s
+
+        hit = self._detector.update(t_s, frame.mq3_adc)
+        if hit:
+            self._last_hit_t_s = t_s
+
+        at_source = False
+        if self._source_xy_m is not None:
+            dx_m = pose.x_m - self._source_xy_m[0]
+            dy_m = pose.y_m - self._source_xy_m[1]
+            # |p - s|^2 <= r^2
+            at_source = dx_m * dx_m + dy_m * dy_m <= self._radius_sq_m2
+        plume_age_s = t_s - self._box_t_s
+        flags = Flags(
+            at_source,
+            self._obstacle_near,
+            self._box is not None and plume_age_s <= self._vision_hold_s,
+            t_s - self._last_hit_t_s <= self._odour_hold_s,
+        )
+        return Percept(
+            t_s,
+            pose,
+            flags,
+            self._downwind_rad,
+            self._wind_speed_mps,
+            frame.mq3_adc,
+            self._detector.threshold_adc,
+            hit,
+            self._beams,
+            self._box,
+            plume_age_s,
+            self._obstacle_m,
+        )

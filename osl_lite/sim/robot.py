@@ -1,0 +1,85 @@
+"""The Waffle Pi as a differential-drive disc that obeys the OpenCR firmware's limits.
+
+Each step the command goes through `apply_firmware_limits` (quantise to 0.01 toward zero,
+clamp v and omega, saturate each wheel) exactly as the firmware would, then the unicycle
+is integrated exactly over the step (a circular arc for constant v, omega):
+
+    omega != 0:  x' = x + v/omega (sin(yaw + omega dt) - sin yaw)
+                 y' = y - v/omega (cos(yaw + omega dt) - cos yaw)
+    omega == 0:  x' = x + v dt cos yaw,  y' = y + v dt sin yaw
+    yaw' = wrap(yaw + omega dt)
+
+Collision model [G]: the footprint is a disc of the firmware's robot radius; if the new
+pose would collide, the robot does not move at all this step (pose and heading kept, zero
+velocity) and the step reports `collided`. The firmware applies no acceleration limit by
+default (profile_acceleration = 0, reference 6.1), so neither do we.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from osl_lite.config import RobotLimits
+from osl_lite.limits import apply_firmware_limits
+from osl_lite.params import Params, param
+from osl_lite.sim.arena import Arena
+from osl_lite.types import Command, Pose
+from osl_lite.wind_convention import wrap_pi
+
+
+@dataclass(frozen=True)
+class RobotParams(Params):
+    radius_m: float = param(0.22, "m", 0.01, 2.0, "[V] OpenCR waffle_info robot radius")
+    limits: RobotLimits = field(default_factory=RobotLimits)
+
+
+def integrate_unicycle(pose: Pose, linear_mps: float, angular_radps: float, dt_s: float) -> Pose:
+    """Exact arc integration of constant (v, omega) over dt_s."""
+    yaw = pose.yaw_rad
+    turn = angular_radps * dt_s
+    if abs(turn) < 1e-12:
+        # straight line
+        return Pose(pose.x_m + linear_mps * dt_s * math.cos(yaw),
+                    pose.y_m + linear_mps * dt_s * math.sin(yaw), yaw)
+    radius = linear_mps / angular_radps
+    # x' = x + v/w (sin(yaw + w dt) - sin yaw);  y' = y - v/w (cos(yaw + w dt) - cos yaw)
+    return Pose(pose.x_m + radius * (math.sin(yaw + turn) - math.sin(yaw)),
+                pose.y_m - radius * (math.cos(yaw + turn) - math.cos(yaw)),
+                wrap_pi(yaw + turn))
+
+
+class DiffDriveRobot:
+    """Robot state: true pose, applied command, distance travelled [m], collision count."""
+
+    def __init__(self, params: RobotParams) -> None:
+        self.params = params
+        self.pose = Pose(0.0, 0.0, 0.0)
+        self.applied = Command(0.0, 0.0)
+        self.distance_m = 0.0
+        self.collisions = 0
+
+    def reset(self, pose: Pose) -> None:
+        self.pose = Pose(float(pose.x_m), float(pose.y_m), wrap_pi(float(pose.yaw_rad)))
+        self.applied = Command(0.0, 0.0)
+        self.distance_m = 0.0
+        self.collisions = 0
+
+    def step(self, command: Command, dt_s: float, arena: Arena) -> bool:
+        """Apply the firmware limits and move for dt_s; returns True if the move collided."""
+        applied = apply_firmware_limits(command, self.params.limits)
+        new_pose = integrate_unicycle(self.pose, applied.linear_mps, applied.angular_radps, dt_s)
+        if arena.disc_collides(new_pose.x_m, new_pose.y_m, self.params.radius_m):
+            self.applied = Command(0.0, 0.0)
+            self.collisions += 1
+            return True
+        # arc length |v| dt (exact for the arc, unlike the chord)
+        self.distance_m += abs(applied.linear_mps) * dt_s
+        self.pose = new_pose
+        self.applied = applied
+        return False
+
+    def velocity_world_mps(self) -> tuple[float, float]:
+        """Current ground velocity (vx, vy) [m/s] of the robot centre in the world frame."""
+        v = self.applied.linear_mps
+        return v * math.cos(self.pose.yaw_rad), v * math.sin(self.pose.yaw_rad)

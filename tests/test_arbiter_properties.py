@@ -1,0 +1,232 @@
+"""The arbiter as a truth table: every flag combination, every method, random percepts/frames."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from osl_lite.arbiter import (
+    BEHAVIOURS,
+    METHOD_TABLES,
+    METHODS,
+    UnknownMethod,
+    all_flag_combinations,
+    select,
+)
+from osl_lite.config import ControllerConfig, Declare, Motion, RobotLimits
+from osl_lite.controller import Controller
+from osl_lite.heading import resolve
+from osl_lite.limits import apply_firmware_limits
+from osl_lite.perception.lidar import Beams
+from osl_lite.perception.percept import Flags, Percept
+from osl_lite.types import Command, LaserScan, PlumeBox, Pose, SensorFrame, VisionSample, WindSample
+
+ALL_FLAGS = all_flag_combinations()
+METHOD_NAMES = tuple(METHODS)
+LIMITS = RobotLimits()
+FAST = settings(derandomize=True, deadline=None, max_examples=300)
+
+
+def expected_behaviour(flags: Flags, method: str) -> str:
+    """001's flow diagrams written out as if-chains (figure 2 fusion, figure 7 the others)."""
+    uses_vision = method in ("fusion", "vision")
+    uses_odour = method in ("fusion", "olfaction")
+    if flags.at_source:
+        return "declare"
+    if flags.obstacle_near:
+        return "obstacle-avoid"
+    if uses_vision and flags.plume_visible:
+        return "vision"
+    if uses_odour and flags.odour_detected:
+        return "olfaction"
+    return "crosswind"
+
+
+def test_there_are_sixteen_flag_combinations_and_three_methods():
+    assert len(set(ALL_FLAGS)) == 16
+    assert set(METHOD_NAMES) == {"fusion", "olfaction", "vision"}
+
+
+@pytest.mark.parametrize("method", METHOD_NAMES)
+@pytest.mark.parametrize("flags", ALL_FLAGS)
+def test_exactly_the_diagrams_behaviour_is_chosen(flags, method):
+    chosen = select(flags, method)
+    assert chosen.name == expected_behaviour(flags, method)
+    # exactly one: the chosen row is the only one that is first-true in the method's table
+    first_true = [row for row in METHODS[method] if row.guard(flags)][:1]
+    assert first_true == [chosen]
+    assert chosen.id in next(m.behaviour_ids for m in METHOD_TABLES if m.name == method)
+
+
+@pytest.mark.parametrize("method", METHOD_NAMES)
+def test_obstacle_avoid_preempts_vision_and_olfaction(method):
+    for flags in ALL_FLAGS:
+        if flags.obstacle_near and not flags.at_source:
+            assert select(flags, method).name == "obstacle-avoid"
+
+
+def test_declare_preempts_everything_and_crosswind_is_the_default():
+    for method in METHOD_NAMES:
+        for flags in ALL_FLAGS:
+            if flags.at_source:
+                assert select(flags, method).name == "declare"
+        assert select(Flags(), method).name == "crosswind"
+
+
+def test_methods_ignore_the_sense_they_lack():
+    assert select(Flags(plume_visible=True), "olfaction").name == "crosswind"
+    assert select(Flags(odour_detected=True), "vision").name == "crosswind"
+    assert select(Flags(plume_visible=True, odour_detected=True), "fusion").name == "vision"
+
+
+def test_unknown_method_lists_the_valid_ones():
+    with pytest.raises(UnknownMethod) as error:
+        select(Flags(), "moth")
+    assert all(name in str(error.value) for name in METHOD_NAMES)
+    with pytest.raises(UnknownMethod):
+        Controller(ControllerConfig(), "Fusion")
+
+
+# --- random percepts --------------------------------------------------------------------
+
+ranges_m = st.one_of(st.floats(0.0, 10.0), st.just(math.inf))
+beams = st.builds(Beams, ranges_m, ranges_m, ranges_m, ranges_m, ranges_m)
+angles_rad = st.floats(-10.0, 10.0)
+boxes = st.one_of(st.none(), st.builds(PlumeBox, st.floats(0.0, 640.0), st.floats(1.0, 640.0)))
+flags_st = st.builds(Flags, st.booleans(), st.booleans(), st.booleans(), st.booleans())
+motions = st.builds(
+    Motion,
+    cruise_mps=st.floats(0.0, 0.26),
+    heading_gain_radps_per_deg=st.floats(0.0, 1.0),
+    heading_rate_cap_radps=st.floats(0.0, 1.82),
+    avoid_turn_radps=st.floats(0.0, 1.82),
+    avoid_reverse_mps=st.floats(0.0, 0.26),
+    vision_turn_radps=st.floats(0.0, 1.82),
+)
+percepts = st.builds(
+    Percept,
+    t_s=st.floats(0.0, 200.0),
+    pose=st.builds(Pose, st.floats(-5.0, 5.0), st.floats(-5.0, 5.0), angles_rad),
+    flags=flags_st,
+    downwind_rad=st.one_of(st.none(), angles_rad),
+    wind_speed_mps=st.floats(0.0, 5.0),
+    mq3_adc=st.integers(0, 1023),
+    threshold_adc=st.floats(0.0, 1100.0),
+    odour_hit=st.booleans(),
+    beams_m=beams,
+    plume_box=boxes,
+    plume_age_s=st.floats(0.0, 10.0),
+    obstacle_threshold_m=st.floats(0.1, 8.0),
+)
+
+
+def within_limits(command: Command) -> bool:
+    half_track_m = LIMITS.wheel_separation_m / 2.0
+    v, w = command.linear_mps, command.angular_radps
+    wheel_tol = 1e-12
+    return (
+        math.isfinite(v)
+        and math.isfinite(w)
+        and abs(v) <= LIMITS.max_linear_mps
+        and abs(w) <= LIMITS.max_angular_radps
+        and abs(v - w * half_track_m) <= LIMITS.max_wheel_mps + wheel_tol
+        and abs(v + w * half_track_m) <= LIMITS.max_wheel_mps + wheel_tol
+    )
+
+
+@FAST
+@given(percept=percepts, motion=motions, method=st.sampled_from(METHOD_NAMES))
+def test_random_percepts_choose_one_behaviour_and_a_limited_command(percept, motion, method):
+    chosen = select(percept.flags, method)
+    assert chosen.name == expected_behaviour(percept.flags, method)
+    assert chosen in METHODS[method]
+    command = apply_firmware_limits(
+        resolve(chosen.act(percept, motion), percept.pose, motion), LIMITS
+    )
+    assert within_limits(command)
+    # deterministic: the same percept gives the same row and the same command
+    again = select(percept.flags, method)
+    assert again is chosen
+    assert (
+        apply_firmware_limits(resolve(again.act(percept, motion), percept.pose, motion), LIMITS)
+        == command
+    )
+
+
+@FAST
+@given(percept=percepts, motion=motions)
+def test_every_behaviour_is_limited_on_any_percept(percept, motion):
+    for row in BEHAVIOURS:
+        command = apply_firmware_limits(
+            resolve(row.act(percept, motion), percept.pose, motion), LIMITS
+        )
+        assert within_limits(command), row.name
+
+
+# --- random frames, through the whole controller step ------------------------------------
+
+SOURCE = (3.0, 1.5)
+
+
+@st.composite
+def scans(draw):
+    count = draw(st.sampled_from([240, 360, 460]))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    ranges = rng.uniform(draw(st.floats(0.0, 3.0)), 9.0, count)  # clutter: nearest return
+    ranges[rng.random(count) < draw(st.floats(0.0, 1.0))] = np.nan
+    angle_min_rad = draw(st.sampled_from([0.0, -math.pi]))
+    return LaserScan(ranges, angle_min_rad, 2.0 * math.pi / count, 0.12, 8.0)
+
+
+@st.composite
+def frame_sequences(draw):
+    frames = []
+    t_s = 0.0
+    for _ in range(draw(st.integers(1, 12))):
+        t_s += draw(st.sampled_from([0.05, 0.1, 0.25, 1.0]))
+        pose = Pose(draw(st.floats(-4.5, 4.0)), draw(st.floats(-1.0, 2.5)), draw(angles_rad))
+        wind = draw(
+            st.one_of(
+                st.none(),
+                st.builds(
+                    WindSample, st.floats(0.0, 3.0), st.one_of(st.none(), st.integers(0, 359))
+                ),
+            )
+        )
+        vision = draw(
+            st.one_of(
+                st.none(), st.builds(VisionSample, st.floats(max(0.0, t_s - 3.0), t_s), boxes)
+            )
+        )
+        laser = draw(st.one_of(st.none(), scans()))
+        adc = draw(st.integers(0, 1023))
+        frames.append(SensorFrame(t_s, pose, adc, wind, laser, vision))
+    return frames
+
+
+@settings(derandomize=True, deadline=None, max_examples=60)
+@given(frames=frame_sequences(), method=st.sampled_from(METHOD_NAMES), motion=motions)
+def test_controller_step_is_limited_in_table_and_deterministic(frames, method, motion):
+    config = ControllerConfig(
+        motion=motion, declare=Declare(source_x_m=SOURCE[0], source_y_m=SOURCE[1])
+    )
+    first, second = Controller(config, method), Controller(config, method)
+    allowed = {row.id for row in METHODS[method]}
+    for frame in frames:
+        decision = first.step(frame)
+        assert decision.behaviour_id in allowed
+        assert decision.behaviour_name == expected_behaviour(decision.percept.flags, method)
+        assert within_limits(decision.command)
+        if decision.behaviour_name == "declare":
+            assert decision.command == Command(0.0, 0.0)
+        assert second.step(frame) == decision
+    # and after reset, the same frames give the same decisions again
+    first.reset()
+    replay = Controller(config, method)
+    for frame in frames:
+        assert first.step(frame) == replay.step(frame)

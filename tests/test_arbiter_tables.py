@@ -1,0 +1,105 @@
+"""The import-time checks of the behaviour table refuse every broken table."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from osl_lite import behaviours
+from osl_lite.arbiter import (
+    BEHAVIOURS,
+    BEHAVIOURS_BY_ID,
+    METHOD_TABLES,
+    METHODS,
+    RETIRED_IDS,
+    Behaviour,
+    BehaviourTableError,
+    Method,
+    always,
+    check_tables,
+    describe_method,
+)
+
+
+def replace_row(index: int, **changes) -> tuple[Behaviour, ...]:
+    rows = list(BEHAVIOURS)
+    rows[index] = dataclasses.replace(rows[index], **changes)
+    return tuple(rows)
+
+
+def test_the_shipped_tables_pass():
+    check_tables(BEHAVIOURS, METHOD_TABLES, RETIRED_IDS)
+
+
+def test_the_shipped_table_is_001s():
+    assert [(row.id, row.name) for row in BEHAVIOURS] == [
+        (1, "declare"),
+        (2, "obstacle-avoid"),
+        (3, "vision"),
+        (4, "olfaction"),
+        (5, "crosswind"),
+    ]
+    assert [row.name for row in METHODS["fusion"]] == [row.name for row in BEHAVIOURS]
+    assert [row.name for row in METHODS["olfaction"]] == [
+        "declare",
+        "obstacle-avoid",
+        "olfaction",
+        "crosswind",
+    ]
+    assert [row.name for row in METHODS["vision"]] == [
+        "declare",
+        "obstacle-avoid",
+        "vision",
+        "crosswind",
+    ]
+    assert BEHAVIOURS_BY_ID[2].act is behaviours.obstacle_avoid
+    assert all(row.why for row in BEHAVIOURS)
+
+
+BAD_TABLES = [
+    ("ids are not unique", replace_row(1, id=1), METHOD_TABLES, ()),
+    ("names are not unique", replace_row(1, name="declare"), METHOD_TABLES, ()),
+    ("retired behaviour ids reused", BEHAVIOURS, METHOD_TABLES, (3,)),
+    ("decreasing priority", replace_row(2, priority=45), METHOD_TABLES, ()),
+    ("decreasing priority", replace_row(2, priority=40), METHOD_TABLES, ()),
+    (
+        "method names are not unique",
+        BEHAVIOURS,
+        METHOD_TABLES + (Method("fusion", (5,), "again"),),
+        (),
+    ),
+    ("empty table", BEHAVIOURS, METHOD_TABLES + (Method("none", (), "nothing"),), ()),
+    ("unknown ids", BEHAVIOURS, METHOD_TABLES + (Method("moth", (2, 9, 5), "future"),), ()),
+    ("names an id twice", BEHAVIOURS, METHOD_TABLES + (Method("twice", (5, 5), "dup"),), ()),
+    ("always-true default", BEHAVIOURS, METHOD_TABLES + (Method("no-default", (1, 2), ""),), ()),
+    ("hides the rows", replace_row(2, guard=always), METHOD_TABLES, ()),
+]
+
+
+@pytest.mark.parametrize(
+    "message, rows, methods, retired", BAD_TABLES, ids=[case[0] for case in BAD_TABLES]
+)
+def test_a_broken_table_is_refused(message, rows, methods, retired):
+    with pytest.raises(BehaviourTableError, match=message):
+        check_tables(rows, methods, retired)
+
+
+def test_a_new_method_joins_through_the_same_tables():
+    """Room to grow: a new row with a fresh id and a new method naming it pass the checks."""
+    planner = Behaviour(
+        6,
+        "moth-surge",
+        25,
+        lambda flags: flags.odour_detected,
+        behaviours.olfaction,
+        "a later planner row",
+    )
+    rows = BEHAVIOURS[:3] + (planner,) + BEHAVIOURS[3:]
+    check_tables(rows, METHOD_TABLES + (Method("moth", (1, 2, 6, 5), "later"),), RETIRED_IDS)
+
+
+def test_describe_method_lists_the_rows_in_priority_order():
+    assert describe_method("olfaction").startswith(
+        "declare > obstacle-avoid > olfaction > crosswind"
+    )

@@ -1,0 +1,62 @@
+"""Trials: seeded determinism of a whole search, and the Table 3 metrics."""
+
+import csv
+
+from osl_lite.sim.scenarios import get_scenario
+from osl_lite.trials import (
+    TrialResult, controller_config_for, resolve_scenario, run_trial, run_trials, summarise,
+)
+
+
+def trajectory(path):
+    with open(path, newline="") as handle:
+        return [{k: v for k, v in row.items() if k != "step_us"} for row in csv.DictReader(handle)]
+
+
+def short(scenario_id, seconds=30.0):
+    return resolve_scenario(scenario_id, {"time_limit_s": seconds})
+
+
+def test_same_seed_same_trajectory_bit_for_bit(tmp_path):
+    scenario = short("fusion-turbulent-v1")
+    config = controller_config_for(scenario, {})
+    run_trial(scenario, "fusion", config, seed=11, start_index=2, log_path=str(tmp_path / "a.csv"))
+    run_trial(scenario, "fusion", config, seed=11, start_index=2, log_path=str(tmp_path / "b.csv"))
+    run_trial(scenario, "fusion", config, seed=12, start_index=2, log_path=str(tmp_path / "c.csv"))
+    a, b, c = (trajectory(tmp_path / n) for n in ("a.csv", "b.csv", "c.csv"))
+    assert len(a) == 300
+    assert a == b
+    assert a != c
+
+
+def test_parallel_trials_equal_serial_trials():
+    scenario = short("fusion-laminar-v1", 10.0)
+    config = controller_config_for(scenario, {})
+    serial = run_trials(scenario, "fusion", config, trials=4, base_seed=3, workers=1)
+    parallel = run_trials(scenario, "fusion", config, trials=4, base_seed=3, workers=2)
+    assert serial == parallel
+    assert [r.start for r in serial] == [0, 1, 2, 3]
+
+
+def test_controller_is_told_the_scenario_source():
+    scenario = get_scenario("fusion-laminar-v1")
+    config = controller_config_for(scenario, {"declare": {"radius_m": 0.5}})
+    assert (config.declare.source_x_m, config.declare.source_y_m) == scenario.source_xy_m
+    assert config.declare.radius_m == 0.5
+    assert config.loop.rate_hz == 1.0 / scenario.control_period_s
+
+
+def test_failures_count_at_the_time_limit():
+    scenario = get_scenario("fusion-laminar-v1")
+    results = [
+        TrialResult(0, 0, "found", 60.0, 5.0, 0),
+        TrialResult(1, 1, "timeout", 200.0, 12.0, 0),
+        TrialResult(2, 2, "collision", 40.0, 3.0, 0),
+        TrialResult(3, 3, "found", 80.0, 7.0, 0),
+    ]
+    s = summarise(scenario, "fusion", results)
+    assert s["success_rate"] == 0.5
+    assert s["mean_time_s"] == (60.0 + 200.0 + 200.0 + 80.0) / 4
+    assert s["mean_time_success_s"] == 70.0
+    assert s["mean_distance_m"] == (5.0 + 12.0 + 3.0 + 7.0) / 4
+    assert s["outcomes"] == {"found": 2, "timeout": 1, "collision": 1}
