@@ -52,15 +52,15 @@ def crosswind(percept: Percept, motion: Motion) -> HeadingIntent:
 
 def obstacle_avoid(percept: Percept, motion: Motion) -> VelocityIntent:
     """Obstacle-avoid navigation, 001 Algorithm 1, line by line; thr = obstacle.threshold_m."""
-    beams = percept.beams_m
     thr_m = percept.obstacle_threshold_m
     turn_radps = motion.avoid_turn_radps
     # 1-2: v_c = cruise, omega_c = 0
     v_mps = motion.cruise_mps
     w_radps = 0.0
-    if beams.front_m > thr_m:  # 3
+    if percept.beams_m.front_m > thr_m:  # 3
         w_radps = 0.0  # 4
     else:
+        beams = percept.turn_beams_m  # the scene when the front became blocked
         v_mps, w_radps = 0.0, 0.0  # 6
         if beams.slight_left_m > thr_m or beams.slight_right_m > thr_m:  # 7
             # 8-12: face the greater clearance of laser[45], laser[315]

@@ -45,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trials", type=int, required=True, help="number of trials")
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     p.add_argument("--json", type=Path, help="write the summary JSON here")
+    p.add_argument("--logs", type=Path, help="keep every trial's step log in this folder")
 
     p = sub.add_parser("experiment", help="a paper's whole experiment")
     p.add_argument("experiment", nargs="?", default="fusion-table3")
@@ -133,7 +134,12 @@ def cmd_trials(args: argparse.Namespace) -> int:
     _check_method(args.method)
     scenario = _scenario(args.scenario, scenario_part)
     config = controller_config_for(scenario, controller_part)
-    results = run_trials(scenario, args.method, config, args.trials, args.seed, args.workers)
+    logs_dir = None
+    if args.logs:
+        args.logs.mkdir(parents=True, exist_ok=True)
+        logs_dir = str(args.logs)
+    results = run_trials(scenario, args.method, config, args.trials, args.seed, args.workers,
+                         logs_dir)
     summary = summarise(scenario, args.method, results)
     if args.json:
         _write_json(args.json, summary)

@@ -52,6 +52,10 @@ class Threshold(Params):
     min_margin_adc: float = param(20.0, "ADC counts", 0.0, 1023.0, "[G] 2 % of 10-bit full scale")
     release_fraction: float = param(0.5, "", 0.0, 1.0, "[G] hysteresis, section 3.1")
     warmup_s: float = param(2.0, "s", 0.0, 60.0, "[G] baseline learnt before detections count")
+    # MQ sensors are commissioned by reading them in clean air (that is how R0 is found).
+    # Given, the baseline starts there and no warm-up is needed; None = learn it at start.
+    clean_air_adc: float | None = param(None, "ADC counts", 0.0, 1023.0,
+                                        "commissioning: the reading in clean air")
     kind: str = param("baseline-noise", "", None, None, "[G] section 3.1; 'ema' = section 8")
     ema_weight: float = param(0.5, "", 0.0, 0.99, "[S] Chen & Huang 2020 k, section 8")
 
@@ -69,6 +73,13 @@ class Obstacle(Params):
     # A 0.22 m disc meets a wall unseen by a ±h front sector when it approaches at less than
     # asin(0.22 / thr) = 17 deg; Algorithm 1 then drives on. 30 deg leaves a margin.
     front_halfwidth_deg: float = param(30.0, "deg", 0.0, 90.0, "[G] laser[0] read as a sector")
+    # The guard reads laser[90] and laser[270] at the lab controller's 0.5 m: at 001's 0.75 m
+    # a robot passing a wall closer than 0.75 m stays in Algorithm 1's straight-ahead branch
+    # for as long as the wall lasts (README, "Deviations"). Algorithm 1 itself keeps thr.
+    side_threshold_m: float = param(0.5, "m", 0.1, 8.0, "[lab] ranges[60]/[180] < 0.5")
+    # Turn one way per blockage (the lab rotates "until clear"); false = Algorithm 1 re-reads
+    # the beams on every scan and can flip-flop in front of a box face.
+    latch_turn: bool = param(True, "", None, None, "[lab] rotate until the front is clear")
 
 
 @dataclass(frozen=True)

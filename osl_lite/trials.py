@@ -20,6 +20,7 @@ from osl_lite.loop import SimBackend, run_loop
 from osl_lite.params import override
 from osl_lite.sim.env import OslEnv
 from osl_lite.sim.scenarios import Scenario, get_scenario
+from osl_lite.sim.sensors import clean_air_adc_counts
 from osl_lite.steplog import StepLog
 
 OUTCOMES = ("found", "timeout", "collision")
@@ -35,12 +36,18 @@ class TrialResult:
     overruns: int
 
 
-def controller_config_for(scenario: Scenario, controller_overrides: dict[str, Any]) -> ControllerConfig:
-    """The default controller, told the scenario's source and radius (for declaring the
-    source, as 001 scores a run) and its control rate, then the user's overrides."""
+def controller_config_for(
+    scenario: Scenario, controller_overrides: dict[str, Any]
+) -> ControllerConfig:
+    """The default controller as it would be commissioned for the scenario's robot and
+    arena: told the source and radius (to declare the source, as 001 scores a run), the
+    control rate, and the MQ-3's clean-air reading; then the user's overrides."""
     base = ControllerConfig()
     base = dataclasses.replace(
         base,
+        threshold=dataclasses.replace(
+            base.threshold, clean_air_adc=round(clean_air_adc_counts(scenario.sensors.mq3), 1)
+        ),
         declare=dataclasses.replace(
             base.declare,
             source_x_m=scenario.source_xy_m[0],
@@ -82,8 +89,9 @@ def run_trial(
 
 
 def _trial_job(args: tuple) -> TrialResult:
-    scenario, method, config, seed, start = args
-    return run_trial(scenario, method, config, seed, start)[0]
+    scenario, method, config, seed, start, logs_dir = args
+    log_path = None if logs_dir is None else f"{logs_dir}/seed{seed:04d}-start{start}.csv"
+    return run_trial(scenario, method, config, seed, start, log_path)[0]
 
 
 def run_trials(
@@ -93,10 +101,13 @@ def run_trials(
     trials: int,
     base_seed: int = 0,
     workers: int | None = None,
+    logs_dir: str | None = None,
 ) -> list[TrialResult]:
-    """Run `trials` searches over the scenario's starts, on `workers` processes."""
+    """Run `trials` searches over the scenario's starts, on `workers` processes; with
+    `logs_dir`, each trial's step log is kept there as seedNNNN-startK.csv."""
     jobs = [
-        (scenario, method, config, base_seed + i, i % len(scenario.starts)) for i in range(trials)
+        (scenario, method, config, base_seed + i, i % len(scenario.starts), logs_dir)
+        for i in range(trials)
     ]
     workers = workers or os.cpu_count() or 1
     if workers == 1 or trials == 1:

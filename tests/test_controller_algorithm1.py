@@ -36,6 +36,7 @@ def percept_with(beams: Beams, thr_m: float = THR_M) -> Percept:
         plume_box=None,
         plume_age_s=math.inf,
         obstacle_threshold_m=thr_m,
+        turn_beams_m=beams,
     )
 
 

@@ -104,6 +104,7 @@ def percept_at(downwind_rad: float | None, yaw_rad: float = 0.3) -> Percept:
         None,
         math.inf,
         0.75,
+        Beams(),
     )
 
 

@@ -65,7 +65,7 @@ def test_mq3_read_noise_and_clipping():
     sensor.reset(400.0)
     rng = np.random.default_rng(0)
     reads = np.array([sensor.read(0.1, rng) for _ in range(4000)])
-    assert reads.std() == pytest.approx(0.01 * 1023, rel=0.1)  # 1 % of full scale
+    assert reads.std() == pytest.approx(quiet.noise_fraction * 1023, rel=0.1)
     assert reads.mean() == pytest.approx(ideal_adc_counts(sensor.conductance, quiet), abs=1.0)
     sensor.reset(1e7)  # 10 g/L: saturated
     assert max(sensor.read(0.1, rng) for _ in range(200)) <= 1023
@@ -73,7 +73,7 @@ def test_mq3_read_noise_and_clipping():
     assert min(sensor.read(0.1, rng) for _ in range(200)) >= 0
 
 
-def test_mq3_drift_is_a_random_walk_of_one_percent_per_sqrt_minute():
+def test_mq3_drift_is_a_random_walk_of_the_set_rate_per_sqrt_minute():
     noiseless = override(MQ3, {"noise_fraction": 0.0})
     rng = np.random.default_rng(1)
     ends = []
@@ -83,7 +83,7 @@ def test_mq3_drift_is_a_random_walk_of_one_percent_per_sqrt_minute():
         for _ in range(60):  # 60 s in 1 s reads
             sensor.read(1.0, rng)
         ends.append(sensor.drift_counts)
-    assert np.std(ends) == pytest.approx(0.01 * 1023, rel=0.15)
+    assert np.std(ends) == pytest.approx(noiseless.drift_fraction_per_sqrt_min * 1023, rel=0.15)
 
 
 # ------------------------------------------------------------------- WindSonic

@@ -13,6 +13,11 @@ happening": no source near, no obstacle, no plume seen, no odour.
 | plume_visible  | a box was seen and now - its capture time <= vision_hold_s         |
 | odour_detected | now - last odour hit <= odour_hold_s (a hit this step counts)      |
 
+While the front stays blocked, `turn_beams_m` keeps the five beams of the scan on which
+it became blocked (with `obstacle.latch_turn`), so that Algorithm 1 turns one way until
+the front clears, as the lab's controller does. Read afresh on every scan, Algorithm 1
+flip-flops in front of a box face: each turn opens the other diagonal beam.
+
 A processed camera frame with no box does not clear the latest box: the hold alone
 expires it. A wind sample without a direction (below the sensor's minimum speed) updates
 the speed and keeps the last direction.
@@ -59,6 +64,7 @@ class Percept:
     plume_box: PlumeBox | None  # the latest box seen, however old
     plume_age_s: float  # now - capture time of that box; +inf when none
     obstacle_threshold_m: float  # the thr that made obstacle_near, for Algorithm 1
+    turn_beams_m: Beams  # the beams Algorithm 1 chooses its turn from (see module doc)
 
 
 class Perception:
@@ -70,6 +76,8 @@ class Perception:
             config.obstacle.beam_halfwidth_deg, config.obstacle.front_halfwidth_deg
         )
         self._obstacle_m = config.obstacle.threshold_m
+        self._side_obstacle_m = config.obstacle.side_threshold_m
+        self._latch_turn = config.obstacle.latch_turn
         self._vision_hold_s = config.detection.vision_hold_s
         self._odour_hold_s = config.detection.odour_hold_s
         declare = config.declare
@@ -86,6 +94,7 @@ class Perception:
         self._downwind_rad: float | None = None
         self._wind_speed_mps = 0.0
         self._beams = NO_RETURNS
+        self._turn_beams = NO_RETURNS
         self._obstacle_near = False
         self._box: PlumeBox | None = None
         self._box_t_s = -math.inf
@@ -103,7 +112,14 @@ class Perception:
 
         if frame.laser is not None:
             self._beams = self._beam_reader.read(frame.laser)
-            self._obstacle_near = self._beams.nearest_m() < self._obstacle_m
+            b = self._beams
+            front_was_blocked = self._turn_beams.front_m <= self._obstacle_m
+            if not (self._latch_turn and front_was_blocked and b.front_m <= self._obstacle_m):
+                self._turn_beams = b
+            self._obstacle_near = (
+                min(b.front_m, b.slight_left_m, b.slight_right_m) < self._obstacle_m
+                or min(b.left_m, b.right_m) < self._side_obstacle_m
+            )
 
         vision = frame.vision
         if vision is not None and vision.box is not None and vision.t_s >= self._box_t_s:
@@ -140,4 +156,5 @@ class Perception:
             self._box,
             plume_age_s,
             self._obstacle_m,
+            self._turn_beams,
         )

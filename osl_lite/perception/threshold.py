@@ -11,7 +11,11 @@ Two detectors share one interface (`update(t_s, adc) -> hit`, `baseline_adc`,
     theta_k = b_k + max(kappa s_k, margin_min)
     hit     : c_k > theta  (rising edge);  held while c_k >= b + r (theta - b)  (hysteresis)
 
-  The first `warmup_s` seconds only learn b and s and never detect. A sample that is a hit
+  The first `warmup_s` seconds only learn b and s and never detect. When the sensor's
+  clean-air reading is known from commissioning (`clean_air_adc`), b starts there, s at
+  zero (the margin rules), and there is no warm-up: a robot placed inside a plume then
+  detects it at once, as 001's robot did ("found sufficient chemical concentration" at
+  t = 1 s, section 4.4), instead of learning the plume as its baseline. A sample that is a hit
   does not enter b or s (section 3.1 gates on d_{k-1}; gating on d_k keeps the rising
   edge itself out of the baseline too). The 1/n gain makes the first seconds a plain
   sample mean, so the learnt baseline does not depend on the first reading alone.
@@ -61,6 +65,7 @@ class AdaptiveThreshold:
         self._margin_adc = config.min_margin_adc
         self._release = config.release_fraction
         self._warmup_s = config.warmup_s
+        self._clean_air_adc = config.clean_air_adc
         self.reset()
 
     def reset(self) -> None:
@@ -70,6 +75,11 @@ class AdaptiveThreshold:
         self._t_start_s = 0.0
         self._t_prev_s = 0.0
         self._detecting = False
+        if self._clean_air_adc is not None:
+            self._baseline_adc = self._clean_air_adc
+            self._learnt = 1
+            self._t_start_s = -math.inf  # no warm-up
+            self._t_prev_s = math.nan  # the first sample sets the clock
 
     @property
     def baseline_adc(self) -> float:
@@ -96,7 +106,7 @@ class AdaptiveThreshold:
             self._learnt = 1
             return False
         dt_s = t_s - self._t_prev_s
-        if dt_s < 0.0:
+        if not dt_s >= 0.0:  # clock went back, or first sample after a commissioned reset
             dt_s = 0.0
         self._t_prev_s = t_s
         b = self._baseline_adc

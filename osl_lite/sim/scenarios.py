@@ -12,8 +12,9 @@ fusion-laminar-v1 / fusion-turbulent-v1 (the setup of 001, Hassan, Wang, Mahmud,
 | source (3.0, 1.5) m | design.md reading of 001 Fig. 5/8 |
 | source height 0.3 m | [G] humidifier outlet height |
 | MQ-3 inlet height 0.2 m | [G] |
-| Box A x -0.6..-0.1, y 0.8..1.8 m | [G] 001 gives no positions; blocks starts 0, 1, 3, 4 |
+| Box A x -0.6..-0.1, y 1.1..2.3 m | [G] 001 gives no positions; against the wall, blocks start 0 |
 | Box B x 0.8..1.3, y 0.2..1.25 m | [G] blocks starts 1-4 (every start-source line: tested) |
+| no gap narrower than 1 m | [G] Algorithm 1 dithers in a gap under ~2 thr (README) |
 | fan 1 at (3.8, 1.5), blowing -x | [001] "placed behind the humidifier"; position [G] |
 | fan exit speed 1.0 m/s, diameter 0.4 m | [G] a 16-inch box fan on a low setting |
 | laminar meander: heading 5 deg / 5 s, intensity 10 % / 3 s | [G] reference 4.5 |
@@ -131,7 +132,7 @@ def yaw_from_quaternion_zw(z: float, w: float) -> float:
 _FUSION_ARENA = Arena(
     x_min_m=-4.4, x_max_m=3.8, y_min_m=-1.0, y_max_m=2.3,  # [001] 8.2 x 3.3 m; design.md
     boxes=(
-        Box(-0.6, -0.1, 0.8, 1.8),  # Box A [G] blocks starts 0, 1, 3, 4
+        Box(-0.6, -0.1, 1.1, 2.3),  # Box A [G] against the top wall, blocks start 0
         Box(0.8, 1.3, 0.2, 1.25),  # Box B [G] blocks starts 1-4
     ),
 )

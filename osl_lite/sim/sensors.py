@@ -59,9 +59,11 @@ class Mq3Params(Params):
     divider: float = param(3.3 / 5.0, "", 0.0, 1.0, "[G] 5 V output to the 3.3 V ADC")
     adc_ref_v: float = param(3.3, "V", 0.1, 10.0, "[V] OpenCR analog reference")
     adc_full_scale: int = param(1023, "counts", 1, 65535, "[V] OpenCR analogRead 10-bit")
-    noise_fraction: float = param(0.01, "of full scale", 0.0, 1.0, "[G] reference 3.3")
-    drift_fraction_per_sqrt_min: float = param(0.01, "of full scale/sqrt(min)", 0.0, 1.0,
-                                               "[G] reference 3.3: ~1 %/min random walk")
+    # Reference 3.3 guesses 1 % of full scale for both; a 10-bit ADC on a 10 kOhm divider
+    # reads within a few LSB, and MOX baselines drift over hours, not minutes: 0.2 % [G].
+    noise_fraction: float = param(0.002, "of full scale", 0.0, 1.0, "[G] ~2 LSB read noise")
+    drift_fraction_per_sqrt_min: float = param(0.002, "of full scale/sqrt(min)", 0.0, 1.0,
+                                               "[G] slow baseline random walk")
     inlet_height_m: float = param(0.2, "m", 0.0, 5.0, "[G] MQ-3 inlet above the floor")
 
 
@@ -80,6 +82,11 @@ def ideal_adc_counts(conductance: float, p: Mq3Params) -> float:
     v_adc = p.circuit_v * p.load_kohm / (rs_kohm + p.load_kohm) * p.divider
     # ADC = V / V_ref (2^n - 1)
     return v_adc / p.adc_ref_v * p.adc_full_scale
+
+
+def clean_air_adc_counts(p: Mq3Params) -> float:
+    """What commissioning would read in clean air: g = 1 / clean-air ratio, noise-free."""
+    return ideal_adc_counts(1.0 / p.clean_air_ratio, p)
 
 
 class Mq3Sensor:
