@@ -165,7 +165,7 @@ def test_laser_noise_is_proportional_to_range():
 
 # ------------------------------------------------------------------- camera oracle
 ROOM = Arena(-5.0, 5.0, -5.0, 5.0, boxes=(Box(1.0, 1.5, 1.5, 2.5),))
-PERFECT = CameraParams(miss_rate=0.0, false_positive_rate=0.0)
+PERFECT = CameraParams(miss_rate=0.0, false_positive_rate=0.0, detection_range_m=4.0)
 SOURCE = (3.0, 0.0)
 
 

@@ -15,10 +15,11 @@ fusion-laminar-v1 / fusion-turbulent-v1 (the setup of 001, Hassan, Wang, Mahmud,
 | Box A x -0.6..-0.1, y 1.1..2.3 m | [G] 001 gives no positions; against the wall, blocks start 0 |
 | Box B x 0.8..1.3, y 0.2..1.25 m | [G] blocks starts 1-4 (every start-source line: tested) |
 | no gap narrower than 1 m | [G] Algorithm 1 dithers in a gap under ~2 thr (README) |
-| fan 1 at (3.8, 1.5), blowing -x | [001] "placed behind the humidifier"; position [G] |
+| fan 1 at (3.6, 1.5), blowing -x; body x 3.6..3.8, y 1.3..1.7 | [001] "placed behind the humidifier"; position [G] |
 | fan exit speed 1.0 m/s, diameter 0.4 m | [G] a 16-inch box fan on a low setting |
 | laminar meander: heading 5 deg / 5 s, intensity 10 % / 3 s | [G] reference 4.5 |
-| fan 2 at (0.5, -1.0), blowing +y (turbulent only) | [001] "placed perpendicularly"; position [G] |
+| fan 2 at (0.5, -0.8), blowing +y; body x 0.3..0.7, y -1.0..-0.8 (turbulent only) | [001] "placed perpendicularly"; position [G] |
+| fans are solid boxes: the laser sees them, puffs and robots cannot enter | physical |
 | turbulent meander: heading 15 deg / 5 s on both fans | [G] reference 4.5 |
 | background drift 0.05 m/s towards -x | [G] room recirculation; direction defined everywhere |
 | starts (x, y) | [001] Table 2 |
@@ -129,12 +130,20 @@ def yaw_from_quaternion_zw(z: float, w: float) -> float:
 
 
 # ------------------------------------------------------------------- fusion (001)
+_FUSION_BOXES = (
+    Box(-0.6, -0.1, 1.1, 2.3),  # Box A [G] against the top wall, blocks start 0
+    Box(0.8, 1.3, 0.2, 1.25),  # Box B [G] blocks starts 1-4
+)
+_FAN1_BOX = Box(3.6, 3.8, 1.3, 1.7)  # fan 1's body [G] 0.4 m wide, 0.2 m deep, at the wall
+_FAN2_BOX = Box(0.3, 0.7, -1.0, -0.8)  # fan 2's body [G], turbulent setup only
+
 _FUSION_ARENA = Arena(
     x_min_m=-4.4, x_max_m=3.8, y_min_m=-1.0, y_max_m=2.3,  # [001] 8.2 x 3.3 m; design.md
-    boxes=(
-        Box(-0.6, -0.1, 1.1, 2.3),  # Box A [G] against the top wall, blocks start 0
-        Box(0.8, 1.3, 0.2, 1.25),  # Box B [G] blocks starts 1-4
-    ),
+    boxes=_FUSION_BOXES + (_FAN1_BOX,),
+)
+_FUSION_ARENA_TWO_FANS = Arena(
+    x_min_m=-4.4, x_max_m=3.8, y_min_m=-1.0, y_max_m=2.3,
+    boxes=_FUSION_BOXES + (_FAN1_BOX, _FAN2_BOX),
 )
 
 _FUSION_STARTS = tuple(
@@ -168,7 +177,7 @@ FUSION_LAMINAR_V1 = Scenario(
     id="fusion-laminar-v1",
     description="001 fusion arena 8.2 x 3.3 m, two boxes, fan 1 behind the source (laminar)",
     arena=_FUSION_ARENA,
-    fans=(_box_fan(3.8, 1.5, math.pi, 5.0),),
+    fans=(_box_fan(3.6, 1.5, math.pi, 5.0),),
     background_mps=_FUSION_BACKGROUND_MPS,
     starts=_FUSION_STARTS,
     plume=_FUSION_PLUME,
@@ -177,8 +186,8 @@ FUSION_LAMINAR_V1 = Scenario(
 FUSION_TURBULENT_V1 = Scenario(
     id="fusion-turbulent-v1",
     description="001 fusion arena with fan 2 perpendicular to fan 1 (turbulent)",
-    arena=_FUSION_ARENA,
-    fans=(_box_fan(3.8, 1.5, math.pi, 15.0), _box_fan(0.5, -1.0, 0.5 * math.pi, 15.0)),
+    arena=_FUSION_ARENA_TWO_FANS,
+    fans=(_box_fan(3.6, 1.5, math.pi, 15.0), _box_fan(0.5, -0.8, 0.5 * math.pi, 15.0)),
     background_mps=_FUSION_BACKGROUND_MPS,
     starts=_FUSION_STARTS,
     plume=_FUSION_PLUME,

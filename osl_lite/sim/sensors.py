@@ -240,7 +240,9 @@ class CameraParams(Params):
     frame_rate_hz: float = param(30.0, "Hz", 1.0, 240.0, "[001] 30 frames per second")
     frame_stride: int = param(30, "frames", 1, 1000, "[001] every 30th frame processed")
     latency_s: float = param(0.3, "s", 0.0, 10.0, "[G] 001: inference < 1 s")
-    detection_range_m: float = param(4.0, "m", 0.0, 100.0, "[G] results depend strongly on it")
+    # 001 4.5: "because of the obstacle placement, the robot had no visual of the plume from
+    # the starting position": unoccluded, the detector reached the starts (4.9-6.2 m away).
+    detection_range_m: float = param(6.5, "m", 0.0, 100.0, "[G] from 001 4.5; results depend on it")
     vapour_width_m: float = param(0.3, "m", 0.01, 10.0, "[G] visible mist column width")
     miss_rate: float = param(0.07, "", 0.0, 1.0, "[G] 001: 93 % test accuracy")
     false_positive_rate: float = param(0.01, "", 0.0, 1.0, "[G]")
