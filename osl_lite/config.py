@@ -73,10 +73,13 @@ class Obstacle(Params):
     # A 0.22 m disc meets a wall unseen by a ±h front sector when it approaches at less than
     # asin(0.22 / thr) = 17 deg; Algorithm 1 then drives on. 30 deg leaves a margin.
     front_halfwidth_deg: float = param(30.0, "deg", 0.0, 90.0, "[G] laser[0] read as a sector")
-    # The guard reads laser[90] and laser[270] at the lab controller's 0.5 m: at 001's 0.75 m
-    # a robot passing a wall closer than 0.75 m stays in Algorithm 1's straight-ahead branch
-    # for as long as the wall lasts (README, "Deviations"). Algorithm 1 itself keeps thr.
-    side_threshold_m: float = param(0.5, "m", 0.1, 8.0, "[lab] ranges[60]/[180] < 0.5")
+    # Which beams raise obstacle_near, each below its own distance (0 = that pair never
+    # does). 001: "any of the five angles" below thr. Algorithm 1 only differs from going
+    # straight when laser[0] is blocked, so a side-only obstacle holds the robot on its
+    # heading: along a wall closer than ~0.53 m (where laser[45] < 0.75 m) it is held
+    # there for as long as the wall lasts (README, "Deviations"). Algorithm 1 keeps thr.
+    guard_diagonal_m: float = param(0.75, "m", 0.0, 8.0, "[001] laser[45], laser[315] < thr")
+    guard_side_m: float = param(0.5, "m", 0.0, 8.0, "[lab] ranges[60]/[180] < 0.5")
     # Turn one way per blockage (the lab rotates "until clear"); false = Algorithm 1 re-reads
     # the beams on every scan and can flip-flop in front of a box face.
     latch_turn: bool = param(True, "", None, None, "[lab] rotate until the front is clear")

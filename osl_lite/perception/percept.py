@@ -76,7 +76,8 @@ class Perception:
             config.obstacle.beam_halfwidth_deg, config.obstacle.front_halfwidth_deg
         )
         self._obstacle_m = config.obstacle.threshold_m
-        self._side_obstacle_m = config.obstacle.side_threshold_m
+        self._guard_diagonal_m = config.obstacle.guard_diagonal_m
+        self._guard_side_m = config.obstacle.guard_side_m
         self._latch_turn = config.obstacle.latch_turn
         self._vision_hold_s = config.detection.vision_hold_s
         self._odour_hold_s = config.detection.odour_hold_s
@@ -117,8 +118,9 @@ class Perception:
             if not (self._latch_turn and front_was_blocked and b.front_m <= self._obstacle_m):
                 self._turn_beams = b
             self._obstacle_near = (
-                min(b.front_m, b.slight_left_m, b.slight_right_m) < self._obstacle_m
-                or min(b.left_m, b.right_m) < self._side_obstacle_m
+                b.front_m < self._obstacle_m
+                or min(b.slight_left_m, b.slight_right_m) < self._guard_diagonal_m
+                or min(b.left_m, b.right_m) < self._guard_side_m
             )
 
         vision = frame.vision
