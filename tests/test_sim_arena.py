@@ -64,7 +64,7 @@ def test_region_code_agrees_with_exact_predicates():
     scalar = np.array([arena.region_code_at(a, b) for a, b in zip(x[:2000], y[:2000])])
     assert np.array_equal(scalar, code[:2000])
     # box indices: Box A is 0, Box B is 1
-    assert arena.region_code(np.array([-0.3, 1.0]), np.array([1.3, 0.7])).tolist() == [0, 1]
+    assert arena.region_code(np.array([-0.75, 0.75]), np.array([0.5, 2.0])).tolist() == [0, 1]
 
 
 def test_inside_obstacle_walls_and_boxes():

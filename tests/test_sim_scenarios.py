@@ -91,3 +91,38 @@ def test_override_errors_name_the_key():
         override(base, {"plume": {"nope": 1.0}}, "scenario.")
     with pytest.raises(ConfigError, match="collides"):
         override(base, {"starts": [[3.7, 1.5, 0.0]]}, "scenario.")  # in the wall
+
+
+def _gap_m(a, b) -> float:
+    """Shortest distance between two axis-aligned boxes (0 when they touch or overlap)."""
+    dx = max(0.0, a.x_min_m - b.x_max_m, b.x_min_m - a.x_max_m)
+    dy = max(0.0, a.y_min_m - b.y_max_m, b.y_min_m - a.y_max_m)
+    return math.hypot(dx, dy)
+
+
+@pytest.mark.parametrize("scenario_id", ["fusion-laminar-v1", "fusion-turbulent-v1"])
+def test_no_gap_narrower_than_one_metre(scenario_id):
+    """Placement rule 3 of scenarios.py: every gap is passable by Algorithm 1, or closed.
+    A gap between two bodies that both reach into the success circle does not count: a
+    robot there has found the source (fan 1's body and the top wall)."""
+    scenario = SCENARIOS[scenario_id]
+    arena = scenario.arena
+    sx, sy = scenario.source_xy_m
+
+    def to_source_m(box):
+        return math.hypot(max(0.0, box.x_min_m - sx, sx - box.x_max_m),
+                          max(0.0, box.y_min_m - sy, sy - box.y_max_m))
+
+    walls = (
+        Box(arena.x_min_m - 1, arena.x_min_m, arena.y_min_m, arena.y_max_m),
+        Box(arena.x_max_m, arena.x_max_m + 1, arena.y_min_m, arena.y_max_m),
+        Box(arena.x_min_m, arena.x_max_m, arena.y_min_m - 1, arena.y_min_m),
+        Box(arena.x_min_m, arena.x_max_m, arena.y_max_m, arena.y_max_m + 1),
+    )
+    boxes = arena.boxes
+    for i, box in enumerate(boxes):
+        for other in boxes[i + 1:] + walls:
+            if max(to_source_m(box), to_source_m(other)) <= scenario.success_radius_m:
+                continue
+            gap = _gap_m(box, other)
+            assert gap == 0.0 or gap >= 1.0, (box, other, gap)

@@ -12,9 +12,9 @@ fusion-laminar-v1 / fusion-turbulent-v1 (the setup of 001, Hassan, Wang, Mahmud,
 | source (3.0, 1.5) m | design.md reading of 001 Fig. 5/8 |
 | source height 0.3 m | [G] humidifier outlet height |
 | MQ-3 inlet height 0.2 m | [G] |
-| Box A x -0.6..-0.1, y 1.1..2.3 m | [G] 001 gives no positions; against the wall, blocks start 0 |
-| Box B x 0.8..1.3, y 0.2..1.25 m | [G] blocks starts 1-4 (every start-source line: tested) |
-| no gap narrower than 1 m | [G] Algorithm 1 dithers in a gap under ~2 thr (README) |
+| Box A x -1.0..-0.5, y 0.1..0.95 m | [G] 001 gives no positions; blocks starts 1-4 |
+| Box B x 0.5..1.0, y 1.3..2.3 m (against the wall) | [G] blocks start 0 (every start-source line: tested) |
+| box placement rules | [G] see below |
 | fan 1 at (3.6, 1.5), blowing -x; body x 3.6..3.8, y 1.3..1.7 | [001] "placed behind the humidifier"; position [G] |
 | fan exit speed 1.0 m/s, diameter 0.4 m | [G] a 16-inch box fan on a low setting |
 | laminar meander: heading 5 deg / 5 s, intensity 10 % / 3 s | [G] reference 4.5 |
@@ -27,6 +27,13 @@ fusion-laminar-v1 / fusion-turbulent-v1 (the setup of 001, Hassan, Wang, Mahmud,
 | success radius 0.9 m, time limit 200 s | [001] section 3.6 / 4 |
 | release 20 puff/s, r0 0.03 m, gamma 0.001 m^2/s, K_f 0.01 m^2/s, cap 3000 | [G] reference 4.4 |
 | puff mass 1.5 mg | [G] see below |
+
+Box placement [G], by three rules from 001's text: (1) every start's line of sight to
+the source is blocked ("because of the obstacle placement, the robot had no visual of the
+plume from the starting position", 4.5); (2) the view opens once the robot is past the
+obstacles (Fig. 9's fusion run sees the plume at t = 22 s, about 1.8 m from its start);
+(3) no gap narrower than 1.0 m, so that Algorithm 1 (thr 0.75 m) can pass every gap: a
+box is free-standing only where both gaps are wide, otherwise it stands against a wall.
 
 Puff mass [G]: an ultrasonic humidifier makes ~300 mL/h of mist (0.083 mL/s); with a
 ~45 % v/v ethanol charge and ethanol at 0.789 g/mL, the ethanol rate is
@@ -131,8 +138,8 @@ def yaw_from_quaternion_zw(z: float, w: float) -> float:
 
 # ------------------------------------------------------------------- fusion (001)
 _FUSION_BOXES = (
-    Box(-0.6, -0.1, 1.1, 2.3),  # Box A [G] against the top wall, blocks start 0
-    Box(0.8, 1.3, 0.2, 1.25),  # Box B [G] blocks starts 1-4
+    Box(-1.0, -0.5, 0.1, 0.95),  # Box A [G] free-standing, blocks starts 1-4
+    Box(0.5, 1.0, 1.3, 2.3),  # Box B [G] against the top wall, blocks start 0
 )
 _FAN1_BOX = Box(3.6, 3.8, 1.3, 1.7)  # fan 1's body [G] 0.4 m wide, 0.2 m deep, at the wall
 _FAN2_BOX = Box(0.3, 0.7, -1.0, -0.8)  # fan 2's body [G], turbulent setup only
