@@ -25,11 +25,15 @@ import itertools
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import Protocol
 
 from osl_lite import behaviours
 from osl_lite.behaviours import Intent
-from osl_lite.config import Motion
+from osl_lite.config import ControllerConfig, Motion
 from osl_lite.perception.percept import Flags, Percept
+from osl_lite.planners.bayes import BayesPlanner
+from osl_lite.planners.moth import MothPlanner
+from osl_lite.types import SensorFrame
 
 Guard = Callable[[Flags], bool]
 Act = Callable[[Percept, Motion], Intent]
@@ -49,11 +53,21 @@ class Behaviour:
 
 @dataclass(frozen=True, slots=True)
 class Method:
-    """A navigation method: the behaviour ids it may use (order does not matter)."""
+    """A navigation method: the behaviour ids it may use (order does not matter), and the
+    planner whose state adds the flags and the Plan its rows read (None: Perception's
+    flags alone). A planner is built as `planner(config)` and has `reset()` and
+    `update(frame, percept) -> percept`."""
 
     name: str
     behaviour_ids: tuple[int, ...]
     why: str
+    planner: Callable[[ControllerConfig], Planner] | None = None
+
+
+class Planner(Protocol):
+    def reset(self) -> None: ...
+
+    def update(self, frame: SensorFrame, percept: Percept) -> Percept: ...
 
 
 class BehaviourTableError(Exception):
@@ -85,6 +99,22 @@ def odour_detected(flags: Flags) -> bool:
     return flags.odour_detected
 
 
+def plume_contact(flags: Flags) -> bool:
+    return flags.plume_contact
+
+
+def source_estimated(flags: Flags) -> bool:
+    return flags.source_estimated
+
+
+def plume_lost(flags: Flags) -> bool:
+    return flags.plume_lost
+
+
+def plume_reacquire(flags: Flags) -> bool:
+    return flags.plume_reacquire
+
+
 def always(flags: Flags) -> bool:
     return True
 
@@ -100,8 +130,18 @@ BEHAVIOURS: tuple[Behaviour, ...] = (
               "a seen plume points at the source, whatever the wind does [001 3.4]"),
     Behaviour(4,  "olfaction",      20,   odour_detected, behaviours.olfaction,
               "inside the plume: surge upwind [001 3.5]"),
+    Behaviour(6,  "track-in",       18,   plume_contact,  behaviours.track_in,
+              "odour within the lost-plume time: surge up the flow [000; ref 1.1]"),
+    Behaviour(7,  "go-to-estimate", 16,   source_estimated, behaviours.go_to_estimate,
+              "the map is confident: head for its most probable cell [000; ref 2.4]"),
+    Behaviour(8,  "track-out",      14,   plume_lost,     behaviours.track_out,
+              "plume just lost: cast across the flow about the last hit [000; ref 1.1]"),
+    Behaviour(9,  "reacquire",      12,   plume_reacquire, behaviours.reacquire,
+              "casting found nothing: bow-tie about the last hit [ref 1.1, 8]"),
     Behaviour(5,  "crosswind",      10,   always,         behaviours.crosswind,
               "nothing sensed: cross the wind to meet the plume [001 3.2]"),
+    Behaviour(10, "find-plume",     5,    always,         behaviours.find_plume,
+              "no plume yet or given up: sweep across the flow [000; ref 1.1]"),
 )
 # fmt: on
 
@@ -112,6 +152,10 @@ METHOD_TABLES: tuple[Method, ...] = (
     Method("fusion", (1, 2, 3, 4, 5), "001 figure 2: vision and olfaction fusion"),
     Method("olfaction", (1, 2, 4, 5), "001 section 4.3, figure 7: olfaction-only"),
     Method("vision", (1, 2, 3, 5), "001 section 4.3, figure 7: vision-only"),
+    Method("moth", (1, 2, 6, 8, 9, 10), "000 expert: moth-inspired, Farrell/Li (ref 1.1, 8)",
+           MothPlanner),
+    Method("bayes", (1, 2, 7, 10), "000 expert: Bayesian map, Pang & Farrell (ref 2)",
+           BayesPlanner),
 )
 
 
@@ -199,6 +243,12 @@ def first_match(rows: tuple[Behaviour, ...], flags: Flags) -> Behaviour:
 def select(flags: Flags, method: str) -> Behaviour:
     """The behaviour `method` runs on these flags."""
     return first_match(method_rows(method), flags)
+
+
+def method_planner(method: str) -> Callable[[ControllerConfig], Planner] | None:
+    """The planner factory of a method (None for the table-only fusion methods)."""
+    method_rows(method)  # UnknownMethod first
+    return next(m.planner for m in METHOD_TABLES if m.name == method)
 
 
 def describe_method(method: str) -> str:

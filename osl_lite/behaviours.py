@@ -1,4 +1,5 @@
-"""The five behaviours of the vision-and-olfaction fusion paper (001, section 3).
+"""The five behaviours of the vision-and-olfaction fusion paper (001, section 3), and the
+rows of 000's two expert methods (moth-inspired, Bayesian: reference sections 1 and 2).
 
 Each is a pure function (percept, motion) -> intent. An intent says what to do, not how:
 `HeadingIntent` asks the one heading controller (`osl_lite.heading`) to hold a world
@@ -9,6 +10,12 @@ phi is the world downwind angle (types.py). Before the first wind sample (phi un
 the heading behaviours hold the current heading. 001 drives at 0.5-0.6 m/s, above the
 Waffle Pi's 0.26 m/s: every "v_c" here is `motion.cruise_mps` (the lab's 0.08 m/s), and
 Algorithm 1's reverse is `motion.avoid_reverse_mps`.
+
+The 000 rows (find-plume, track-in, track-out, reacquire, go-to-estimate) drive at
+`motion.trace_cruise_mps` (000's lab, 0.15 m/s) and steer by the `Plan` their method's
+planner (osl_lite/planners/) put into the percept; a heading error beyond
+`motion.trace_turn_in_place_deg` turns on the spot first (speed 0). Without a plan, or
+before the plan has what a row needs, they hold the current heading.
 """
 
 from __future__ import annotations
@@ -95,3 +102,56 @@ def olfaction(percept: Percept, motion: Motion) -> HeadingIntent:
 def declare(percept: Percept, motion: Motion) -> VelocityIntent:
     """Source declaration, 001 section 3.6: the search ends; stop."""
     return VelocityIntent(0.0, 0.0)
+
+
+# ------------------------------------------------------------------ 000's expert methods
+def _trace_heading(percept: Percept, motion: Motion, heading_rad: float | None) -> HeadingIntent:
+    """Head for `heading_rad` at the 000 speed; on the spot when the error is large."""
+    yaw = percept.pose.yaw_rad
+    if heading_rad is None:
+        return HeadingIntent(motion.trace_cruise_mps, yaw)
+    heading_rad = wrap_pi(heading_rad)
+    error_deg = abs(math.degrees(wrap_pi(heading_rad - yaw)))
+    speed = 0.0 if error_deg > motion.trace_turn_in_place_deg else motion.trace_cruise_mps
+    return HeadingIntent(speed, heading_rad)
+
+
+def _towards(percept: Percept, motion: Motion) -> HeadingIntent:
+    plan = percept.plan
+    if plan is None or plan.waypoint_xy_m is None:
+        return _trace_heading(percept, motion, None)
+    # psi_c = atan2(g_y - y, g_x - x)
+    gx, gy = plan.waypoint_xy_m
+    pose = percept.pose
+    return _trace_heading(percept, motion, math.atan2(gy - pose.y_m, gx - pose.x_m))
+
+
+def find_plume(percept: Percept, motion: Motion) -> HeadingIntent:
+    """Find-plume, reference 1.1: sweep across the flow (planners/sweep.py)."""
+    plan = percept.plan
+    return _trace_heading(percept, motion, None if plan is None else plan.sweep_heading_rad)
+
+
+def track_in(percept: Percept, motion: Motion) -> HeadingIntent:
+    """Track-in, reference 1.1: surge up the air's flow with the alternating offset."""
+    plan = percept.plan
+    if plan is None or plan.surge_downwind_rad is None:
+        return _trace_heading(percept, motion, None)
+    # psi_c = phi + pi + s beta
+    return _trace_heading(percept, motion,
+                          plan.surge_downwind_rad + math.pi + plan.surge_offset_rad)
+
+
+def track_out(percept: Percept, motion: Motion) -> HeadingIntent:
+    """Track-out, reference 1.1: the current crosswind leg about the last detection point."""
+    return _towards(percept, motion)
+
+
+def reacquire(percept: Percept, motion: Motion) -> HeadingIntent:
+    """Reacquire, reference 1.1 / 8: the current corner of the bow-tie about the LDP."""
+    return _towards(percept, motion)
+
+
+def go_to_estimate(percept: Percept, motion: Motion) -> HeadingIntent:
+    """Bayesian navigation, reference 2.4: head for the most probable cell."""
+    return _towards(percept, motion)

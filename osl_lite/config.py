@@ -2,7 +2,10 @@
 
 Sources are tagged as in `reference/algorithms.md`: [001] the fusion paper, [lab] the
 lab's public controller for it (SunzidHassan/23_fusion_cp, turtlebot_fusion_nav3.py),
-[TB3] Turtlebot3 / OpenCR firmware values, [G] our own documented estimate.
+[TB3] Turtlebot3 / OpenCR firmware values, [G] our own documented estimate; for the expert
+methods of 000 (moth, bayes): [000] the learn-to-trace paper, [P] read in a paper of the same
+lab (reference section 8), [R1]/[R2] reference sections 1 and 2 (the Farrell-Pang-Li and
+Pang-Farrell papers as restated there), [MAPIR] MAPIRlab's public port of the likelihood.
 """
 
 from __future__ import annotations
@@ -40,6 +43,11 @@ class Motion(Params):
     avoid_turn_radps: float = param(0.5, "rad/s", 0.0, 1.82, "[001] Algorithm 1")
     avoid_reverse_mps: float = param(0.08, "m/s", 0.0, 0.26, "[G] 001 says 0.5, above the limit")
     vision_turn_radps: float = param(0.5, "rad/s", 0.0, 1.82, "[001] equation 2")
+    # The moth and bayes methods (000's experts) drive at the speed of the 000 lab.
+    trace_cruise_mps: float = param(0.15, "m/s", 0.0, 0.26, "[P] reference 8: 0.15 m/s")
+    # Above this heading error the 000 experts turn on the spot instead of arcing (a
+    # 180 deg reversal at 0.15 m/s and 0.3 rad/s would sweep a 1 m circle in a 4 m arena).
+    trace_turn_in_place_deg: float = param(90.0, "deg", 0.0, 180.0, "[G]")
 
 
 @dataclass(frozen=True)
@@ -103,6 +111,55 @@ class Declare(Params):
 
 
 @dataclass(frozen=True)
+class SearchArea(Params):
+    """The search area the planners know (the lab's arena); the trial runner sets it from
+    the scenario, as it sets the declared source."""
+
+    x_min_m: float = param(-2.5, "m", -1e3, 1e3, "[000] 9 x 4 m; design.md placement")
+    x_max_m: float = param(1.5, "m", -1e3, 1e3, "[000] 9 x 4 m; design.md placement")
+    y_min_m: float = param(-1.0, "m", -1e3, 1e3, "[000] 9 x 4 m; design.md placement")
+    y_max_m: float = param(8.0, "m", -1e3, 1e3, "[000] 9 x 4 m; design.md placement")
+    margin_m: float = param(0.5, "m", 0.0, 5.0, "[G] waypoints kept this far inside the walls")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not (self.x_min_m + 2 * self.margin_m < self.x_max_m
+                and self.y_min_m + 2 * self.margin_m < self.y_max_m):
+            raise ConfigError("search area: min + 2 margin must be below max on both axes")
+
+
+@dataclass(frozen=True)
+class Moth(Params):
+    """The moth-inspired method (reference 1.1, 8): surge, cast, bow-tie, sweep."""
+
+    lost_plume_s: float = param(2.5, "s", 0.1, 60.0, "[R1][G] lambda v = 0.3-0.5 m at 0.15 m/s")
+    offset_deg: float = param(0.0, "deg", 0.0, 45.0, "[R1] beta; the lab's code uses 0")
+    cast_leg_m: float = param(0.5, "m", 0.05, 5.0, "[G] first leg's offset from the LDP")
+    cast_legs: int = param(4, "legs", 1, 20, "[G] legs i = 0.. of offset cast_leg_m (1 + i)")
+    cast_upwind_m: float = param(0.0, "m", -5.0, 5.0, "[P] reference 8 L_u; 0 = centred")
+    bowtie_corner_m: float = param(1.5, "m", 0.1, 10.0, "[P] reference 8 K = 2 m, scaled [G]")
+    bowtie_angle_deg: float = param(45.0, "deg", 1.0, 89.0, "[P] reference 8 theta = 45 deg")
+    bowtie_patterns: int = param(1, "patterns", 0, 20, "[G] N_fail before find-plume again")
+    reach_m: float = param(0.25, "m", 0.01, 5.0, "[G] a waypoint counts as reached")
+    leg_slack: float = param(2.0, "", 1.0, 10.0, "[G] a leg times out at slack x length / v")
+    sweep_upwind_deg: float = param(20.0, "deg", 0.0, 89.0, "[lab] find zigzag 70/110 deg")
+
+
+@dataclass(frozen=True)
+class Bayes(Params):
+    """The Bayesian source-likelihood map (reference 2) and its navigation (2.4)."""
+
+    cell_m: float = param(0.1, "m", 0.02, 2.0, "[R2] 2.5 default grid")
+    window_s: float = param(30.0, "s", 1.0, 300.0, "[MAPIR] 30 wind samples of 1 s")
+    period_s: float = param(1.0, "s", 0.1, 10.0, "[MAPIR] delta t_w = 1 s")
+    diffusivity_m2ps: float = param(0.02, "m^2/s", 1e-4, 1.0, "[R2] 2.5 K = 0.01-0.05")
+    efficiency: float = param(0.9, "", 0.01, 1.0, "[MAPIR] mu = 0.9")
+    floor_nats: float = param(20.0, "nats", 1.0, 30.0, "[G] P >= e^-F max P (2.3 safeguard)")
+    false_hit: float = param(1e-3, "per update", 1e-9, 0.5, "[G] detector false alarms")
+    confident_factor: float = param(3.0, "x 1/N", 1.0, 1e6, "[R2] 2.4: go when max P >= 3/N")
+
+
+@dataclass(frozen=True)
 class LoopTiming(Params):
     rate_hz: float = param(10.0, "Hz", 0.5, 200.0, "[G] design.md; the sensors update at 4 Hz")
 
@@ -116,6 +173,9 @@ class ControllerConfig:
     detection: Detection = field(default_factory=Detection)
     declare: Declare = field(default_factory=Declare)
     loop: LoopTiming = field(default_factory=LoopTiming)
+    area: SearchArea = field(default_factory=SearchArea)
+    moth: Moth = field(default_factory=Moth)
+    bayes: Bayes = field(default_factory=Bayes)
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:

@@ -1,6 +1,7 @@
 """The controller step the loop runs at 10 Hz: frame -> percept -> behaviour -> command.
 
     percept   = perception.update(frame)
+    percept   = planner.update(frame, percept)     (methods with a planner: moth, bayes)
     behaviour = first row of the method's table whose guard holds (arbiter)
     intent    = behaviour.act(percept, motion)
     command   = apply_firmware_limits(resolve(intent, pose, motion), limits)
@@ -12,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from osl_lite.arbiter import first_match, method_rows
+from osl_lite.arbiter import first_match, method_planner, method_rows
 from osl_lite.config import ControllerConfig
 from osl_lite.heading import resolve
 from osl_lite.limits import apply_firmware_limits
@@ -40,13 +41,19 @@ class Controller:
         self._motion = config.motion
         self._limits = config.limits
         self._perception = Perception(config)
+        factory = method_planner(method)
+        self._planner = None if factory is None else factory(config)
 
     def reset(self) -> None:
         """Forget everything sensed: as freshly built."""
         self._perception.reset()
+        if self._planner is not None:
+            self._planner.reset()
 
     def step(self, frame: SensorFrame) -> Decision:
         percept = self._perception.update(frame)
+        if self._planner is not None:
+            percept = self._planner.update(frame, percept)
         row = first_match(self._rows, percept.flags)
         intent = row.act(percept, self._motion)
         command = apply_firmware_limits(resolve(intent, percept.pose, self._motion), self._limits)

@@ -1,7 +1,8 @@
 """The fixed-rate control loop: the same controller against any backend.
 
 One iteration: read a SensorFrame from the backend, run the controller step, log it,
-send the command. The loop keeps a deadline every 1/rate_hz seconds. Against a real
+send the command. When the search ends, the final frame is stepped and logged too (not
+sent), so the log's last row shows how it ended (declare and at_source when found). The loop keeps a deadline every 1/rate_hz seconds. Against a real
 robot (`realtime=True`) it sleeps until the next tick; a step whose controller time
 exceeds the period, or that wakes after its deadline, is counted as an overrun and the
 schedule skips ahead rather than bursting to catch up. Against the simulator the loop
@@ -105,7 +106,10 @@ def run_loop(
                 else:  # behind schedule: skip ahead, never burst
                     next_tick_ns = now_ns
         report.outcome = backend.outcome or "stopped"
-        report.time_s = backend.read().t_s
+        final_frame = backend.read()
+        report.time_s = final_frame.t_s
+        if log is not None:  # the frame the search ended on, as the controller sees it
+            log.write(controller.step(final_frame), 0.0)
     finally:
         if backend.outcome is None:  # ended early or by an exception: leave the robot still
             backend.send(STOP)

@@ -42,9 +42,20 @@ def plot_trials(scenario, log_paths: list[Path], out_path: str | Path, title: st
         ax.set_visible(False)
     for ax, path in zip(axes.flat, log_paths):
         ax.set_visible(True)
-        draw_search(ax, scenario, [read_log(path)], Path(path).stem, legend=False, small=True)
+        rows = read_log(path)
+        draw_search(ax, scenario, [rows], f"{Path(path).stem}: {_ending(rows)}", legend=False,
+                    small=True)
     fig.suptitle(title)
     return _save(fig, out_path)
+
+
+def _ending(rows: list[dict[str, str]]) -> str:
+    """How a logged search ended, read from its last row."""
+    if not rows:
+        return "empty log"
+    last = rows[-1]
+    return f"found at {float(last['t']):.0f} s" if last["at_source"] == "1" else (
+        f"not found by {float(last['t']):.0f} s")
 
 
 def _save(fig, out_path: str | Path) -> Path:

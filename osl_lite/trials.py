@@ -41,7 +41,8 @@ def controller_config_for(
 ) -> ControllerConfig:
     """The default controller as it would be commissioned for the scenario's robot and
     arena: told the source and radius (to declare the source, as 001 scores a run), the
-    control rate, and the MQ-3's clean-air reading; then the user's overrides."""
+    control rate, the MQ-3's clean-air reading, and the arena as the planners' search
+    area; then the user's overrides."""
     base = ControllerConfig()
     base = dataclasses.replace(
         base,
@@ -55,6 +56,11 @@ def controller_config_for(
             radius_m=scenario.success_radius_m,
         ),
         loop=dataclasses.replace(base.loop, rate_hz=1.0 / scenario.control_period_s),
+        area=dataclasses.replace(
+            base.area,
+            x_min_m=scenario.arena.x_min_m, x_max_m=scenario.arena.x_max_m,
+            y_min_m=scenario.arena.y_min_m, y_max_m=scenario.arena.y_max_m,
+        ),
     )
     return override(base, controller_overrides, "controller.")
 

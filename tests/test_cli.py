@@ -73,7 +73,8 @@ def test_sim_writes_the_step_log(capsys, tmp_path):
                    "plume_visible", "downwind_deg", "cmd_linear_mps", "cmd_angular_radps"):
         assert column in header
     rows = (out_dir / "steps.csv").read_text().splitlines()[1:]
-    assert len(rows) == 150  # 15 s at 10 Hz
+    assert len(rows) == 151  # 15 s at 10 Hz, and the frame it ended on
+    assert rows[-1].split(",")[0] == "15.00"
     pytest.importorskip("matplotlib")
     assert (out_dir / "trajectory.png").stat().st_size > 10_000
 

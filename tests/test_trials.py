@@ -24,7 +24,7 @@ def test_same_seed_same_trajectory_bit_for_bit(tmp_path):
     run_trial(scenario, "fusion", config, seed=11, start_index=2, log_path=str(tmp_path / "b.csv"))
     run_trial(scenario, "fusion", config, seed=12, start_index=2, log_path=str(tmp_path / "c.csv"))
     a, b, c = (trajectory(tmp_path / n) for n in ("a.csv", "b.csv", "c.csv"))
-    assert len(a) == 300
+    assert len(a) == 301
     assert a == b
     assert a != c
 
@@ -60,3 +60,15 @@ def test_failures_count_at_the_time_limit():
     assert s["mean_time_success_s"] == 70.0
     assert s["mean_distance_m"] == (5.0 + 12.0 + 3.0 + 7.0) / 4
     assert s["outcomes"] == {"found": 2, "timeout": 1, "collision": 1}
+
+
+def test_a_found_search_ends_its_log_with_the_declaration(tmp_path):
+    scenario = get_scenario("fusion-laminar-v1")
+    config = controller_config_for(scenario, {})
+    result, _ = run_trial(scenario, "fusion", config, seed=0, start_index=0,
+                          log_path=str(tmp_path / "log.csv"))
+    rows = trajectory(tmp_path / "log.csv")
+    assert result.outcome == "found"
+    assert rows[-1]["behaviour"] == "declare" and rows[-1]["at_source"] == "1"
+    assert float(rows[-1]["t"]) == result.time_s
+    assert all(row["at_source"] == "0" for row in rows[:-1])

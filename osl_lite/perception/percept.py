@@ -13,6 +13,17 @@ happening": no source near, no obstacle, no plume seen, no odour.
 | plume_visible  | a box was seen and now - its capture time <= vision_hold_s         |
 | odour_detected | now - last odour hit <= odour_hold_s (a hit this step counts)      |
 
+The planners of the 000 expert methods (osl_lite/planners/) add four flags of their own,
+computed by the method's planner after Perception (all False for the fusion methods, which
+have no planner), and a `Plan` with the geometry their rows steer by:
+
+| flag             | True when (planner)                                              |
+|------------------|------------------------------------------------------------------|
+| plume_contact    | moth: now - last odour hit <= moth.lost_plume_s (track-in)       |
+| plume_lost       | moth: contact lost, cast legs around the LDP remain (track-out)  |
+| plume_reacquire  | moth: cast legs done, bow-tie patterns remain (reacquire)        |
+| source_estimated | bayes: a hit was seen and max P >= confident_factor / N          |
+
 While the front stays blocked, `turn_beams_m` keeps the five beams of the scan on which
 it became blocked (with `obstacle.latch_turn`), so that Algorithm 1 turns one way until
 the front clears, as the lab's controller does. Read afresh on every scan, Algorithm 1
@@ -46,6 +57,26 @@ class Flags:
     obstacle_near: bool = False
     plume_visible: bool = False
     odour_detected: bool = False
+    plume_contact: bool = False
+    plume_lost: bool = False
+    plume_reacquire: bool = False
+    source_estimated: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Plan:
+    """What a planner (osl_lite/planners/) gives its rows to steer by, in the world frame.
+
+    `ground_downwind_rad` is the downwind angle of the AIR (the robot's own motion taken
+    out of the anemometer reading); None before a usable sample. `surge_offset_rad` is the
+    moth's signed offset s beta. `sweep_heading_rad` is find-plume's heading, None before
+    any wind. `waypoint_xy_m` is the point track-out, reacquire or bayes drive to."""
+
+    ground_downwind_rad: float | None = None
+    surge_downwind_rad: float | None = None
+    surge_offset_rad: float = 0.0
+    sweep_heading_rad: float | None = None
+    waypoint_xy_m: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,6 +96,7 @@ class Percept:
     plume_age_s: float  # now - capture time of that box; +inf when none
     obstacle_threshold_m: float  # the thr that made obstacle_near, for Algorithm 1
     turn_beams_m: Beams  # the beams Algorithm 1 chooses its turn from (see module doc)
+    plan: Plan | None = None  # the method's planner output; None for a method without one
 
 
 class Perception:

@@ -40,6 +40,36 @@ Puff mass [G]: an ultrasonic humidifier makes ~300 mL/h of mist (0.083 mL/s); wi
 0.083 x 0.45 x 789 = ~30 mg/s. At 20 puff/s that is Q = 30 / 20 = 1.5 mg per puff.
 Every [G] value is a guess to calibrate against the lab's data, not a measurement.
 
+trace-train-{a,b,c}-v1, trace-unseen-{a,b,c}-v1, trace-table2-v1 (the setup of 000, Wang,
+Pang et al., "Learn to trace odors", and its expert methods). Sources of each value:
+
+| value | source |
+|---|---|
+| arena x -2.5..1.5, y -1..8 m: 4 m along x by 9 m along y | [000] "9 x 4 m^2"; placement design.md |
+| no obstacles but the fan's own body | [000] Fig. 2(a): a source and a fan |
+| train a (-0.4, 1) / b (-1.3, 1), wind towards +y | [000] Fig. 3 (a), (b) |
+| train c (0, 5), wind towards -y | [000] Fig. 3 (c) |
+| unseen a (1, 0) towards -x, b (-1, 5) towards -y, c (-2, 3) towards +x | [000] Fig. 7 |
+| table2: source (-1, 5), wind towards -y, starts (-0.7, 2), (-1.2, 1) | [000] IV.C, Table II |
+| table2 start yaw pi/2 (facing the source) | [G] Table II's 18-21 s for the 2.5 m to the success circle at 0.15 m/s leave no time to turn round |
+| one fan, front face 0.5 m upwind of the source on the wind axis, blowing along the wind; against the wall (0.3 m) where the wall is nearer | [000] "an electrical fan"; position [G] |
+| fan body 0.4 m wide, 0.2 m deep behind its front face; exit 1.0 m/s, diameter 0.4 m | [G] as the fusion box fan |
+| fan meander: heading 10 deg / 5 s, intensity 10 % / 3 s | [G] reference 4.5, between 001's laminar and turbulent |
+| background drift 0.05 m/s along the wind direction | [G] room recirculation; direction defined everywhere |
+| plume: the fusion humidifier (20 puff/s, 1.5 mg, r0 0.03 m, K_f 0.01 m^2/s) at z 0.3 m | [G] [000] "ethanol in a humidifier", as 001 |
+| random starts: 8 per scenario in the downwind region, written literally below | [000] "randomly selected in the downwind regions"; draw [G] |
+| success radius 0.5 m, time limit 200 s | [000] III.B.2 |
+| anemometer output every 0.25 s (4 Hz); MQ-3 read at every 0.1 s control step | [000] "response time of all sensors set to 0.25 s"; loop [G] design.md |
+| robot speed 0.15 m/s (the moth and bayes methods' Motion.trace_cruise_mps) | [P] reference 8: the same lab's protocol |
+
+Downwind regions of the random starts [G]: a rectangle 2-5 m downwind of the source
+(2-3.1 m for unseen a, where the wall is 3.5 m away) and up to 1 m either side of the
+wind axis, kept 0.4 m clear of the walls. The poses were drawn once, with
+`numpy.random.default_rng(0)`, 8 per scenario in the order train a, b, c, unseen a, b, c,
+x, y and yaw uniform (yaw in [-pi, pi)), rounded to 0.01, and are written as literals, so
+that no scenario depends on a random draw at import. Trial i starts from start i mod 8.
+The 000 lab localises with Vicon: the simulator's true pose is the same assumption.
+
 What these choices give (seeded runs, robot parked at each start for 60 s): laminar keeps
 ~400-500 live puffs and a mean 6-40 mg/m^3 at the starts (MQ-3 ~80-210 counts against
 ~17 in clean air, peaks below the lab's fixed 500); in turbulent, fan 2's jet crosses the
@@ -50,6 +80,7 @@ peaks ~60-100). The anemometer reads 0.06-0.3 m/s at the starts.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -200,8 +231,121 @@ FUSION_TURBULENT_V1 = Scenario(
     plume=_FUSION_PLUME,
 )
 
+# ------------------------------------------------------------------- trace (000)
+_TRACE_WALLS_M = (-2.5, 1.5, -1.0, 8.0)  # x_min, x_max, y_min, y_max: 4 x 9 m, design.md
+_TRACE_FAN_GAP_M = 0.5  # fan front face upwind of the source [m] [G]
+_TRACE_FAN_WIDTH_M = 0.4  # fan body across the jet [m] [G]
+_TRACE_FAN_DEPTH_M = 0.2  # fan body along the jet [m] [G]
+_TRACE_DRIFT_MPS = 0.05  # background drift along the wind [m/s] [G]
+_TRACE_HEADING_SIGMA_DEG = 10.0  # fan meander [deg] [G]
+
+_TRACE_PLUME = dataclasses.replace(_FUSION_PLUME, source_x_m=0.0, source_y_m=0.0)
+
+# the wind directions of 000 (the direction the air moves to) [rad]
+_TO_PLUS_X, _TO_PLUS_Y, _TO_MINUS_X, _TO_MINUS_Y = 0.0, 0.5 * math.pi, math.pi, -0.5 * math.pi
+
+
+def _trace_fan(source_xy_m: tuple[float, float], heading_rad: float) -> tuple[FanSpec, Box]:
+    """The fan upwind of the source, blowing at it along `heading_rad`, and its body.
+
+    The front face is _TRACE_FAN_GAP_M upwind of the source, or against the wall behind it
+    when the wall is nearer; the body extends _TRACE_FAN_DEPTH_M behind the face."""
+    x_min, x_max, y_min, y_max = _TRACE_WALLS_M
+    dx, dy = round(math.cos(heading_rad)), round(math.sin(heading_rad))  # axis-aligned winds
+    sx, sy = source_xy_m
+    half = 0.5 * _TRACE_FAN_WIDTH_M
+    if dx != 0:  # wind along x: the fan stands at x = sx - dx gap, limited by the wall
+        wall = x_min if dx > 0 else x_max
+        face = sx - dx * _TRACE_FAN_GAP_M
+        face = max(face, wall + _TRACE_FAN_DEPTH_M) if dx > 0 else min(face, wall - _TRACE_FAN_DEPTH_M)
+        back = face - dx * _TRACE_FAN_DEPTH_M
+        body = Box(min(face, back), max(face, back), sy - half, sy + half)
+        fan_xy = (face, sy)
+    else:
+        wall = y_min if dy > 0 else y_max
+        face = sy - dy * _TRACE_FAN_GAP_M
+        face = max(face, wall + _TRACE_FAN_DEPTH_M) if dy > 0 else min(face, wall - _TRACE_FAN_DEPTH_M)
+        back = face - dy * _TRACE_FAN_DEPTH_M
+        body = Box(sx - half, sx + half, min(face, back), max(face, back))
+        fan_xy = (sx, face)
+    fan = _box_fan(round(fan_xy[0], 6), round(fan_xy[1], 6), heading_rad,
+                   _TRACE_HEADING_SIGMA_DEG)
+    return fan, Box(*(round(v, 6) for v in (body.x_min_m, body.x_max_m, body.y_min_m,
+                                            body.y_max_m)))
+
+
+def _trace(scenario_id: str, description: str, source_xy_m: tuple[float, float],
+           heading_rad: float, starts: tuple[tuple[float, float, float], ...]) -> Scenario:
+    fan, body = _trace_fan(source_xy_m, heading_rad)
+    x_min, x_max, y_min, y_max = _TRACE_WALLS_M
+    return Scenario(
+        id=scenario_id,
+        description=description,
+        arena=Arena(x_min_m=x_min, x_max_m=x_max, y_min_m=y_min, y_max_m=y_max, boxes=(body,)),
+        fans=(fan,),
+        background_mps=(round(_TRACE_DRIFT_MPS * math.cos(heading_rad), 9),
+                        round(_TRACE_DRIFT_MPS * math.sin(heading_rad), 9)),
+        starts=tuple(Pose(x, y, yaw) for x, y, yaw in starts),
+        plume=dataclasses.replace(_TRACE_PLUME, source_x_m=source_xy_m[0],
+                                  source_y_m=source_xy_m[1]),
+        success_radius_m=0.5,  # [000] within 0.5 m
+        time_limit_s=200.0,  # [000] 200 s
+    )
+
+
+# starts (x [m], y [m], yaw [rad]): drawn once, see the module docstring
+TRACE_TRAIN_A_V1 = _trace(
+    "trace-train-a-v1", "000 4 x 9 m arena, source (-0.4, 1), fan blowing towards +y",
+    (-0.4, 1.0), _TO_PLUS_Y,
+    ((-0.13, 3.81, -2.88), (-1.37, 5.44, 2.59), (-0.19, 5.19, 0.27), (0.47, 5.45, -3.12),
+     (0.31, 3.1, 1.44), (-1.05, 5.59, 0.26), (-0.8, 4.27, -2.96), (-1.15, 5.01, 0.92)),
+)
+TRACE_TRAIN_B_V1 = _trace(
+    "trace-train-b-v1", "000 4 x 9 m arena, source (-1.3, 1), fan blowing towards +y",
+    (-1.3, 1.0), _TO_PLUS_Y,
+    ((-0.99, 4.15, 3.12), (-0.33, 5.06, 0.95), (-0.86, 4.17, -2.29), (-0.8, 4.58, -1.19),
+     (-1.23, 5.67, 2.73), (-1.46, 4.71, -1.12), (-1.03, 4.01, -0.68), (-0.5, 3.68, 0.77)),
+)
+TRACE_TRAIN_C_V1 = _trace(
+    "trace-train-c-v1", "000 4 x 9 m arena, source (0, 5), fan blowing towards -y",
+    (0.0, 5.0), _TO_MINUS_Y,
+    ((-0.82, 2.5, 1.8), (-0.5, 2.63, -2.77), (-0.29, 0.45, -0.31), (0.67, 0.69, -2.81),
+     (-0.15, 0.6, -2.57), (0.22, 0.9, 1.08), (-0.58, 2.83, -0.85), (-0.78, 1.89, 2.68)),
+)
+TRACE_UNSEEN_A_V1 = _trace(
+    "trace-unseen-a-v1", "000 4 x 9 m arena, unseen source (1, 0), fan blowing towards -x",
+    (1.0, 0.0), _TO_MINUS_X,
+    ((-1.62, 0.93, 0.0), (-1.63, 0.39, 3.11), (-1.06, 0.14, 1.62), (-1.55, 0.25, 1.8),
+     (-1.64, 0.58, 1.33), (-1.07, -0.42, 1.44), (-1.08, 0.95, -3.05), (-1.15, 0.97, 2.87)),
+)
+TRACE_UNSEEN_B_V1 = _trace(
+    "trace-unseen-b-v1", "000 4 x 9 m arena, unseen source (-1, 5), fan blowing towards -y",
+    (-1.0, 5.0), _TO_MINUS_Y,
+    ((-1.7, 2.92, 2.45), (-0.36, 1.44, -1.68), (-0.4, 2.77, -1.47), (-0.92, 1.33, 2.71),
+     (-1.92, 2.2, 0.72), (-1.94, 2.16, -3.04), (-0.48, 1.54, 2.7), (-1.87, 2.52, -2.72)),
+)
+TRACE_UNSEEN_C_V1 = _trace(
+    "trace-unseen-c-v1", "000 4 x 9 m arena, unseen source (-2, 3), fan blowing towards +x",
+    (-2.0, 3.0), _TO_PLUS_X,
+    ((0.38, 2.86, 2.93), (0.62, 2.52, -1.62), (0.98, 2.45, -2.36), (0.32, 3.17, 0.34),
+     (0.89, 3.12, -1.33), (0.45, 3.64, 0.79), (1.05, 2.74, 0.33), (0.65, 3.7, -2.23)),
+)
+TRACE_TABLE2_V1 = _trace(
+    "trace-table2-v1", "000 Table II: source (-1, 5), wind towards -y, starts (-0.7, 2), (-1.2, 1)",
+    (-1.0, 5.0), _TO_MINUS_Y,
+    ((-0.7, 2.0, 0.5 * math.pi), (-1.2, 1.0, 0.5 * math.pi)),
+)
+
+TRACE_IDS: tuple[str, ...] = (
+    "trace-train-a-v1", "trace-train-b-v1", "trace-train-c-v1",
+    "trace-unseen-a-v1", "trace-unseen-b-v1", "trace-unseen-c-v1", "trace-table2-v1",
+)
+
 SCENARIOS: Mapping[str, Scenario] = MappingProxyType(
-    {s.id: s for s in (FUSION_LAMINAR_V1, FUSION_TURBULENT_V1)}
+    {s.id: s for s in (FUSION_LAMINAR_V1, FUSION_TURBULENT_V1,
+                       TRACE_TRAIN_A_V1, TRACE_TRAIN_B_V1, TRACE_TRAIN_C_V1,
+                       TRACE_UNSEEN_A_V1, TRACE_UNSEEN_B_V1, TRACE_UNSEEN_C_V1,
+                       TRACE_TABLE2_V1)}
 )
 
 

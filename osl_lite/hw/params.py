@@ -1,0 +1,35 @@
+"""Parameters of the robot I/O, typed and bounded like osl_lite/config.py.
+
+Kept apart from the controller's configuration: these describe the hardware link, not
+the search.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from osl_lite.params import ConfigError, Params, param
+
+# Where the pose comes from: wheel odometry with the IMU's yaw, or wheel odometry alone.
+POSE_SOURCES: tuple[str, ...] = ("wheels+imu", "wheels")
+
+
+@dataclass(frozen=True)
+class OpenCrParams(Params):
+    """The Turtlebot3 Waffle Pi's OpenCR and its wheels (reference/algorithms.md 6.1, 6.3)."""
+
+    dxl_id: int = param(200, "", 0, 252, "[TB3] ID_DXL_SLAVE")
+    wheel_radius_m: float = param(0.033, "m", 0.01, 0.2, "[TB3] waffle_pi.yaml")
+    wheel_separation_m: float = param(0.287, "m", 0.05, 1.0, "[TB3] waffle_pi.yaml")
+    tick_to_rad: float = param(0.001533981, "rad/tick", 1e-5, 0.1, "[TB3] joint_state.hpp")
+    heartbeat_period_s: float = param(0.1, "s", 0.01, 0.4, "[TB3] node; firmware times out at 0.5")
+    read_period_s: float = param(0.05, "s", 0.01, 1.0, "[TB3] node bulk read of 10..181")
+    reply_timeout_s: float = param(0.05, "s", 0.001, 1.0, "[G] a pty reply takes 0.3-3 ms")
+    retries: int = param(2, "", 0, 10, "[G] bounded: a lost reply is retried this often")
+    pose_source: str = param("wheels+imu", "", None, None, "[TB3] the node's use_imu default")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.pose_source not in POSE_SOURCES:
+            valid = ", ".join(POSE_SOURCES)
+            raise ConfigError(f"pose_source = {self.pose_source!r}: valid are {valid}")
