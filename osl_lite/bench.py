@@ -63,10 +63,22 @@ def bench_fusion_trials() -> dict:
     }
 
 
+def cpu_name() -> str:
+    """The CPU model as the kernel names it, else the architecture."""
+    try:
+        with open("/proc/cpuinfo") as handle:
+            for line in handle:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def run_benchmarks() -> dict:
     results = {
-        "machine": {"python": platform.python_version(), "cpu": platform.processor() or
-                    platform.machine(), "cores": os.cpu_count()},
+        "machine": {"python": platform.python_version(), "cpu": cpu_name(),
+                    "cores": os.cpu_count()},
     }
     results.update(bench_fusion_trials())
     return results

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -22,7 +23,7 @@ from osl_lite.controller import Controller
 from osl_lite.heading import resolve
 from osl_lite.limits import apply_firmware_limits
 from osl_lite.perception.lidar import Beams
-from osl_lite.perception.percept import Flags, Percept
+from osl_lite.perception.percept import Flags, Percept, Plan
 from osl_lite.types import Command, LaserScan, PlumeBox, Pose, SensorFrame, VisionSample, WindSample
 
 ALL_FLAGS = all_flag_combinations()
@@ -32,13 +33,25 @@ FAST = settings(derandomize=True, deadline=None, max_examples=300)
 
 
 def expected_behaviour(flags: Flags, method: str) -> str:
-    """001's flow diagrams written out as if-chains (figure 2 fusion, figure 7 the others)."""
-    uses_vision = method in ("fusion", "vision")
-    uses_odour = method in ("fusion", "olfaction")
+    """The methods' flow diagrams written out as if-chains: 001 figure 2 (fusion) and
+    figure 7 (olfaction, vision); the moth (reference 1.1) and Bayesian (reference 2.4)
+    experts of 000."""
     if flags.at_source:
         return "declare"
     if flags.obstacle_near:
         return "obstacle-avoid"
+    if method == "moth":
+        if flags.plume_contact:
+            return "track-in"
+        if flags.plume_lost:
+            return "track-out"
+        if flags.plume_reacquire:
+            return "reacquire"
+        return "find-plume"
+    if method == "bayes":
+        return "go-to-estimate" if flags.source_estimated else "find-plume"
+    uses_vision = method in ("fusion", "vision")
+    uses_odour = method in ("fusion", "olfaction")
     if uses_vision and flags.plume_visible:
         return "vision"
     if uses_odour and flags.odour_detected:
@@ -46,9 +59,13 @@ def expected_behaviour(flags: Flags, method: str) -> str:
     return "crosswind"
 
 
-def test_there_are_sixteen_flag_combinations_and_three_methods():
-    assert len(set(ALL_FLAGS)) == 16
-    assert set(METHOD_NAMES) == {"fusion", "olfaction", "vision"}
+FUSION_METHODS = ("fusion", "olfaction", "vision")
+EXPERT_METHODS = ("moth", "bayes")
+
+
+def test_every_flag_combination_and_five_methods():
+    assert len(set(ALL_FLAGS)) == 2 ** len(dataclasses.fields(Flags)) == 256
+    assert set(METHOD_NAMES) == set(FUSION_METHODS + EXPERT_METHODS)
 
 
 @pytest.mark.parametrize("method", METHOD_NAMES)
@@ -69,12 +86,26 @@ def test_obstacle_avoid_preempts_vision_and_olfaction(method):
             assert select(flags, method).name == "obstacle-avoid"
 
 
-def test_declare_preempts_everything_and_crosswind_is_the_default():
+def test_declare_preempts_everything_and_each_method_has_its_default():
     for method in METHOD_NAMES:
         for flags in ALL_FLAGS:
             if flags.at_source:
                 assert select(flags, method).name == "declare"
+    for method in FUSION_METHODS:
         assert select(Flags(), method).name == "crosswind"
+    for method in EXPERT_METHODS:
+        assert select(Flags(), method).name == "find-plume"
+
+
+def test_the_experts_ignore_the_fusion_flags_and_vice_versa():
+    fusion_flags = Flags(plume_visible=True, odour_detected=True)
+    expert_flags = Flags(plume_contact=True, plume_lost=True, source_estimated=True)
+    for method in EXPERT_METHODS:
+        assert select(fusion_flags, method).name == "find-plume"
+    for method in FUSION_METHODS:
+        assert select(expert_flags, method).name == "crosswind"
+    assert select(expert_flags, "moth").name == "track-in"
+    assert select(Flags(plume_lost=True, plume_reacquire=True), "moth").name == "track-out"
 
 
 def test_methods_ignore_the_sense_they_lack():
@@ -85,7 +116,7 @@ def test_methods_ignore_the_sense_they_lack():
 
 def test_unknown_method_lists_the_valid_ones():
     with pytest.raises(UnknownMethod) as error:
-        select(Flags(), "moth")
+        select(Flags(), "infotaxis")
     assert all(name in str(error.value) for name in METHOD_NAMES)
     with pytest.raises(UnknownMethod):
         Controller(ControllerConfig(), "Fusion")
@@ -97,7 +128,7 @@ ranges_m = st.one_of(st.floats(0.0, 10.0), st.just(math.inf))
 beams = st.builds(Beams, ranges_m, ranges_m, ranges_m, ranges_m, ranges_m)
 angles_rad = st.floats(-10.0, 10.0)
 boxes = st.one_of(st.none(), st.builds(PlumeBox, st.floats(0.0, 640.0), st.floats(1.0, 640.0)))
-flags_st = st.builds(Flags, st.booleans(), st.booleans(), st.booleans(), st.booleans())
+flags_st = st.builds(Flags, *[st.booleans() for _ in dataclasses.fields(Flags)])
 motions = st.builds(
     Motion,
     cruise_mps=st.floats(0.0, 0.26),
@@ -107,8 +138,21 @@ motions = st.builds(
     avoid_reverse_mps=st.floats(0.0, 0.26),
     vision_turn_radps=st.floats(0.0, 1.82),
 )
+optional_angles = st.one_of(st.none(), angles_rad)
+plans = st.one_of(
+    st.none(),
+    st.builds(
+        Plan,
+        ground_downwind_rad=optional_angles,
+        surge_downwind_rad=optional_angles,
+        surge_offset_rad=st.floats(-1.0, 1.0),
+        sweep_heading_rad=optional_angles,
+        waypoint_xy_m=st.one_of(st.none(), st.tuples(st.floats(-5, 5), st.floats(-5, 5))),
+    ),
+)
 percepts = st.builds(
     Percept,
+    plan=plans,
     t_s=st.floats(0.0, 200.0),
     pose=st.builds(Pose, st.floats(-5.0, 5.0), st.floats(-5.0, 5.0), angles_rad),
     flags=flags_st,

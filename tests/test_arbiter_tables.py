@@ -32,15 +32,40 @@ def test_the_shipped_tables_pass():
     check_tables(BEHAVIOURS, METHOD_TABLES, RETIRED_IDS)
 
 
-def test_the_shipped_table_is_001s():
+def test_the_shipped_table_is_001s_and_000s():
     assert [(row.id, row.name) for row in BEHAVIOURS] == [
         (1, "declare"),
         (2, "obstacle-avoid"),
         (3, "vision"),
         (4, "olfaction"),
+        (6, "track-in"),
+        (7, "go-to-estimate"),
+        (8, "track-out"),
+        (9, "reacquire"),
         (5, "crosswind"),
+        (10, "find-plume"),
     ]
-    assert [row.name for row in METHODS["fusion"]] == [row.name for row in BEHAVIOURS]
+    assert [row.name for row in METHODS["fusion"]] == [
+        "declare",
+        "obstacle-avoid",
+        "vision",
+        "olfaction",
+        "crosswind",
+    ]
+    assert [row.name for row in METHODS["moth"]] == [
+        "declare",
+        "obstacle-avoid",
+        "track-in",
+        "track-out",
+        "reacquire",
+        "find-plume",
+    ]
+    assert [row.name for row in METHODS["bayes"]] == [
+        "declare",
+        "obstacle-avoid",
+        "go-to-estimate",
+        "find-plume",
+    ]
     assert [row.name for row in METHODS["olfaction"]] == [
         "declare",
         "obstacle-avoid",
@@ -70,7 +95,7 @@ BAD_TABLES = [
         (),
     ),
     ("empty table", BEHAVIOURS, METHOD_TABLES + (Method("none", (), "nothing"),), ()),
-    ("unknown ids", BEHAVIOURS, METHOD_TABLES + (Method("moth", (2, 9, 5), "future"),), ()),
+    ("unknown ids", BEHAVIOURS, METHOD_TABLES + (Method("future", (2, 99, 5), "?"),), ()),
     ("names an id twice", BEHAVIOURS, METHOD_TABLES + (Method("twice", (5, 5), "dup"),), ()),
     ("always-true default", BEHAVIOURS, METHOD_TABLES + (Method("no-default", (1, 2), ""),), ()),
     ("hides the rows", replace_row(2, guard=always), METHOD_TABLES, ()),
@@ -88,15 +113,15 @@ def test_a_broken_table_is_refused(message, rows, methods, retired):
 def test_a_new_method_joins_through_the_same_tables():
     """Room to grow: a new row with a fresh id and a new method naming it pass the checks."""
     planner = Behaviour(
-        6,
-        "moth-surge",
+        11,
+        "infotaxis-step",
         25,
         lambda flags: flags.odour_detected,
         behaviours.olfaction,
         "a later planner row",
     )
     rows = BEHAVIOURS[:3] + (planner,) + BEHAVIOURS[3:]
-    check_tables(rows, METHOD_TABLES + (Method("moth", (1, 2, 6, 5), "later"),), RETIRED_IDS)
+    check_tables(rows, METHOD_TABLES + (Method("infotaxis", (1, 2, 11, 5), "later"),), RETIRED_IDS)
 
 
 def test_describe_method_lists_the_rows_in_priority_order():
