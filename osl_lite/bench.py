@@ -81,4 +81,6 @@ def run_benchmarks() -> dict:
                     "cores": os.cpu_count()},
     }
     results.update(bench_fusion_trials())
+    from osl_lite.bench_planners import bench_planners  # it imports percentiles_us from here
+    results.update(bench_planners())
     return results

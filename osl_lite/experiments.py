@@ -1,6 +1,12 @@
 """The papers' experiments as lists of (scenario, method) cells, with the paper's numbers.
 
 `osl-lite experiment ID` runs every cell and prints ours beside the paper's.
+
+| id | paper table | cells |
+|---|---|---|
+| fusion-table3 | 001 Table 3 | fusion-{laminar,turbulent}-v1 x olfaction, vision, fusion |
+| trace-table2 | 000 Table II | trace-table2-v1 x moth, bayes |
+| trace-unseen | 000 IV.B (no expert numbers given) | trace-unseen-{a,b,c}-v1 x moth, bayes |
 """
 
 from __future__ import annotations
@@ -16,6 +22,8 @@ class PaperRow:
     trials: int
     mean_time_s: float
     mean_distance_m: float | None
+    std_time_s: float | None = None  # sample standard deviation (n - 1) [s]
+    test_times_s: tuple[float, ...] = ()  # the paper's per-test times, where it lists them [s]
 
 
 @dataclass(frozen=True)
@@ -45,11 +53,44 @@ FUSION_TABLE3 = Experiment(
     },
 )
 
-EXPERIMENTS: dict[str, Experiment] = {e.id: e for e in (FUSION_TABLE3,)}
+# 000 Table II: 10 real tests per method, source (-1, 5), tests 1-5 from (-0.7, 2) and
+# 6-10 from (-1.2, 1); every test found the source. mu and sigma are the table's last row
+# (sigma is the sample standard deviation: the listed times give 3.94 and 7.01).
+# Our trial i starts from start i mod 2, so 10 trials are 5 from each start as well.
+_MOTH_TABLE2_S = (18.0, 21.0, 19.0, 20.0, 19.0, 26.0, 27.0, 28.0, 25.0, 27.0)
+_BAYES_TABLE2_S = (40.0, 24.0, 23.0, 22.0, 23.0, 28.0, 28.0, 42.0, 30.0, 27.0)
+TRACE_TABLE2 = Experiment(
+    id="trace-table2",
+    description="000 Table II: moth-inspired and Bayesian experts, 10 repeated tests",
+    cells=(("trace-table2-v1", "moth"), ("trace-table2-v1", "bayes")),
+    paper={
+        ("trace-table2-v1", "moth"): PaperRow(10, 10, 23.0, None, 3.9, _MOTH_TABLE2_S),
+        ("trace-table2-v1", "bayes"): PaperRow(10, 10, 28.7, None, 7.0, _BAYES_TABLE2_S),
+    },
+)
+
+# 000 IV.B runs only its networks in the unseen environments (Fig. 8): no expert numbers.
+TRACE_UNSEEN = Experiment(
+    id="trace-unseen",
+    description="000 IV.B unseen environments (Fig. 7) with the two experts",
+    cells=tuple(
+        (f"trace-unseen-{letter}-v1", method)
+        for letter in ("a", "b", "c")
+        for method in ("moth", "bayes")
+    ),
+    paper={},
+)
+
+EXPERIMENTS: dict[str, Experiment] = {
+    e.id: e for e in (FUSION_TABLE3, TRACE_TABLE2, TRACE_UNSEEN)
+}
 
 
 def side_by_side(experiment: Experiment, summaries: list[dict]) -> str:
-    """A Markdown table: the paper's row and ours for every cell."""
+    """A Markdown table: the paper's row and ours for every cell (with the standard
+    deviations of the search time where the paper gives them)."""
+    if any(row.std_time_s is not None for row in experiment.paper.values()):
+        return _side_by_side_with_std(experiment, summaries)
     lines = [
         "| Scenario | Method | Paper success | Ours success | Paper mean time (s) "
         "| Ours mean time (s) | Paper distance (m) | Ours distance (m) |",
@@ -64,5 +105,26 @@ def side_by_side(experiment: Experiment, summaries: list[dict]) -> str:
         lines.append(
             f"| {s['scenario']} | {s['method']} | {paper_success} | {found}/{s['trials']} "
             f"| {paper_time} | {s['mean_time_s']:.1f} | {paper_dist} | {s['mean_distance_m']:.1f} |"
+        )
+    return "\n".join(lines)
+
+
+def _side_by_side_with_std(experiment: Experiment, summaries: list[dict]) -> str:
+    """As 000 Table II: success, mean and standard deviation of the search time [s]."""
+    lines = [
+        "| Scenario | Method | Paper success | Ours success | Paper mean time (s) "
+        "| Ours mean time (s) | Paper std (s) | Ours std (s) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for s in summaries:
+        row = experiment.paper.get((s["scenario"], s["method"]))
+        found = s["outcomes"].get("found", 0)
+        std = s.get("std_time_s")
+        lines.append(
+            f"| {s['scenario']} | {s['method']} "
+            f"| {f'{row.successes}/{row.trials}' if row else '-'} | {found}/{s['trials']} "
+            f"| {f'{row.mean_time_s:.1f}' if row else '-'} | {s['mean_time_s']:.1f} "
+            f"| {f'{row.std_time_s:.1f}' if row and row.std_time_s is not None else '-'} "
+            f"| {'-' if std is None else f'{std:.1f}'} |"
         )
     return "\n".join(lines)

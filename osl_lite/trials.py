@@ -2,7 +2,8 @@
 
 Trial i starts from the scenario's start pose i mod n_starts with seed base_seed + i, so
 100 trials over 5 starts are 20 seeds per start. As in 001 Table 3, the mean search time
-counts every failure at the time limit; the mean over successes alone is given too.
+counts every failure at the time limit; the mean over successes alone is given too. The
+standard deviation of 000 Table II (sample, n - 1) is given both ways as well.
 """
 
 from __future__ import annotations
@@ -130,16 +131,20 @@ def summarise(scenario: Scenario, method: str, results: list[TrialResult]) -> di
     for r in results:
         outcomes[r.outcome] = outcomes.get(r.outcome, 0) + 1
     limit_s = scenario.time_limit_s
+    times_s = [r.time_s if r.outcome == "found" else limit_s for r in results]
     return {
         "scenario": scenario.id,
         "method": method,
         "trials": n,
         "success_rate": len(found) / n if n else 0.0,
-        "mean_time_s": _mean([r.time_s if r.outcome == "found" else limit_s for r in results]),
+        "mean_time_s": _mean(times_s),
         "mean_time_success_s": _mean([r.time_s for r in found]) if found else None,
         "std_time_success_s": _std([r.time_s for r in found]) if found else None,
         "mean_distance_m": _mean([r.distance_m for r in results]),
         "time_limit_s": limit_s,
+        # sample standard deviation (n - 1) of the search time, failures at the limit
+        # (000 Table II's sigma; there every test succeeded)
+        "std_time_s": _std(times_s) if results else None,
         "outcomes": outcomes,
         "overruns": sum(r.overruns for r in results),
         "per_trial": [dataclasses.asdict(r) for r in results],

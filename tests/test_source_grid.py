@@ -1,0 +1,246 @@
+"""The fixed-point source grid against its float64 reference, and its invariants.
+
+source_grid.py states the bound: max_i |P_fixed,i - P_float,i| <= POSTERIOR_ERROR_BOUND
+after every update of seeded random wind histories, positions and hit sequences. The
+hypothesis tests are derandomized (settings(derandomize=True)): the same examples every run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from osl_lite.config import Bayes, SearchArea
+from osl_lite.planners.source_grid import (
+    POSTERIOR_ERROR_BOUND,
+    FixedSourceGrid,
+    FloatSourceGrid,
+    GridSpec,
+    log_format,
+)
+
+AREA = SearchArea()  # 000's 4 x 9 m arena
+DEFAULT_SPEC = GridSpec.from_config(Bayes(), AREA)  # 0.1 m cells, 30 s window
+# Extreme: 0.25 m cells and the smallest diffusivity, so z_ia saturates at z_max for the
+# youngest ages (c_a > 1) and the window's sum of log(1 - z) is as negative as it gets.
+EXTREME_SPEC = GridSpec.from_config(Bayes(cell_m=0.25, diffusivity_m2ps=1e-4), AREA)
+DERANDOMIZED = settings(derandomize=True, deadline=None, max_examples=25)
+
+
+def both(spec: GridSpec) -> tuple[FixedSourceGrid, FloatSourceGrid]:
+    return FixedSourceGrid(spec), FloatSourceGrid(spec)
+
+
+def step(grids, ux_mps: float, uy_mps: float, x_m: float, y_m: float, hit: bool) -> None:
+    for grid in grids:
+        grid.push_wind(ux_mps, uy_mps)
+        grid.update(x_m, y_m, hit)
+
+
+def max_abs_error(fixed: FixedSourceGrid, ref: FloatSourceGrid) -> float:
+    return float(np.max(np.abs(fixed.posterior() - ref.posterior())))
+
+
+def random_run(seed: int, updates: int = 200):
+    """A seeded wind history (meandering heading, 0.05-0.5 m/s), a random walk of the
+    robot inside the area and Bernoulli hits at a per-run rate; yields each step."""
+    rng = np.random.default_rng(seed)
+    p_hit = rng.uniform(0.05, 0.5)
+    heading = rng.uniform(-math.pi, math.pi)
+    x, y = rng.uniform(-2.0, 1.0), rng.uniform(0.0, 7.0)
+    for _ in range(updates):
+        heading += rng.normal(0.0, 0.2)
+        speed = rng.uniform(0.05, 0.5)
+        x = float(np.clip(x + rng.normal(0.0, 0.15), -2.4, 1.4))
+        y = float(np.clip(y + rng.normal(0.0, 0.15), -0.9, 7.9))
+        yield speed * math.cos(heading), speed * math.sin(heading), x, y, bool(rng.random() < p_hit)
+
+
+# ------------------------------------------------------------------ fixed vs float64
+@pytest.mark.parametrize("seed", range(6))
+def test_fixed_point_matches_the_float64_reference_within_the_stated_bound(seed):
+    fixed, ref = both(DEFAULT_SPEC)
+    worst = 0.0
+    peak = 0.0
+    for ux, uy, x, y, hit in random_run(seed):
+        step((fixed, ref), ux, uy, x, y, hit)
+        worst = max(worst, max_abs_error(fixed, ref))
+        peak = max(peak, float(ref.posterior().max()))
+    assert worst <= POSTERIOR_ERROR_BOUND, worst
+    # the comparison is not vacuous: the map has moved far from uniform (1/N = 2.8e-4)
+    assert peak > 100 * POSTERIOR_ERROR_BOUND
+
+
+@pytest.mark.parametrize("hit", [True, False])
+def test_all_detect_and_all_miss_sequences_match_the_reference(hit):
+    fixed, ref = both(DEFAULT_SPEC)
+    for k in range(120):
+        step((fixed, ref), 0.0, -0.25, -1.0 + 0.3 * math.sin(0.1 * k), 2.0 + 0.02 * k, hit)
+        assert max_abs_error(fixed, ref) <= POSTERIOR_ERROR_BOUND, k
+
+
+def test_a_hit_and_a_miss_differ_by_far_more_than_the_bound():
+    """The bound separates real differences: one update's hit or miss changes the
+    reference posterior by much more than it (so a swapped likelihood would fail)."""
+    grids = {}
+    for hit in (True, False):
+        ref = FloatSourceGrid(DEFAULT_SPEC)
+        for _ in range(10):
+            ref.push_wind(0.0, 0.3)
+        ref.update(-0.5, 3.0, hit)
+        grids[hit] = ref.posterior()
+    assert np.max(np.abs(grids[True] - grids[False])) > 5 * POSTERIOR_ERROR_BOUND
+
+
+def test_max_probability_from_the_integer_sum_matches_the_posterior():
+    """max P = 1 / sum e^l by the Q24 exp table, indexed at 2^-8 nat: relative error
+    below 2^-8 (each e^l is read at most one table step away)."""
+    fixed, ref = both(DEFAULT_SPEC)
+    for ux, uy, x, y, hit in random_run(11, updates=60):
+        step((fixed, ref), ux, uy, x, y, hit)
+        truth = float(fixed.posterior().max())
+        assert fixed.max_probability() == pytest.approx(truth, rel=2.0**-8)
+        assert ref.max_probability() == pytest.approx(float(ref.posterior().max()), rel=1e-9)
+
+
+# ------------------------------------------------------------------ invariants
+winds = st.tuples(st.floats(-5.0, 5.0), st.floats(-5.0, 5.0))
+
+
+@DERANDOMIZED
+@given(
+    spec=st.sampled_from([DEFAULT_SPEC, EXTREME_SPEC]),
+    hit=st.booleans(),
+    length=st.integers(1, 400),
+    wind=winds,
+    x_m=st.floats(-3.0, 2.0),
+    y_m=st.floats(-1.5, 8.5),
+)
+def test_no_overflow_with_constant_hit_sequences_of_any_length_on_extreme_winds(
+    spec, hit, length, wind, x_m, y_m
+):
+    """All-detect or all-miss, up to 400 updates, winds up to 5 m/s on each axis, the
+    robot anywhere (even outside the area): the int32 log map stays in [-F 2^q, 0] with
+    its maximum at exactly 0, and the posterior stays a distribution."""
+    grid = FixedSourceGrid(spec)
+    floor_q = round(spec.floor_nats * (1 << grid.q_log))
+    for _ in range(length):
+        grid.push_wind(*wind)
+        grid.update(x_m, y_m, hit)
+        log_map = grid.log_map()
+        assert log_map.dtype == np.int32
+        assert int(log_map.max()) == 0
+        assert int(log_map.min()) >= -floor_q
+    posterior = grid.posterior()
+    assert np.all(posterior >= 0.0) and np.all(np.isfinite(posterior))
+    assert abs(float(posterior.sum()) - 1.0) <= POSTERIOR_ERROR_BOUND
+    assert 0.0 < grid.max_probability() <= 1.0 + 2.0**-8
+
+
+def test_log_format_leaves_room_for_the_worst_sum():
+    """The most negative l + log L, -(F + max(F, M (-log(1 - z_top)))), fits int32 at the
+    chosen Q, and Q is the finest that does (or the cap Q26)."""
+    for spec in (DEFAULT_SPEC, EXTREME_SPEC):
+        q = log_format(spec)
+        c_0 = spec.efficiency * spec.cell_m**2 / (2.0 * math.pi * spec.sigma2_m2ps * spec.period_s)
+        z_top = min(c_0, 1.0 - 2.0**-10)
+        worst_nats = spec.floor_nats + max(spec.floor_nats, spec.window * -math.log1p(-z_top))
+        assert worst_nats * (1 << q) < 2**31
+        assert q == 26 or (worst_nats + 1.0) * (1 << (q + 1)) >= 2**31
+    assert log_format(EXTREME_SPEC) < log_format(DEFAULT_SPEC)
+    assert log_format(DEFAULT_SPEC) == 25  # the module docstring's Q25
+    with pytest.raises(ValueError, match="overflows"):
+        log_format(dataclasses.replace(EXTREME_SPEC, window=100_000))
+
+
+@DERANDOMIZED
+@given(
+    spec=st.sampled_from([DEFAULT_SPEC, EXTREME_SPEC]),
+    seed=st.integers(0, 2**16),
+    length=st.integers(1, 80),
+)
+def test_posterior_is_non_negative_and_sums_to_one(spec, seed, length):
+    fixed, ref = both(spec)
+    for ux, uy, x, y, hit in random_run(seed, updates=length):
+        step((fixed, ref), ux, uy, x, y, hit)
+    for grid in (fixed, ref):
+        posterior = grid.posterior()
+        assert posterior.shape == (spec.ny, spec.nx)
+        assert np.all(posterior >= 0.0)
+        assert abs(float(posterior.sum()) - 1.0) <= POSTERIOR_ERROR_BOUND
+
+
+@DERANDOMIZED
+@given(
+    heading_rad=st.floats(-math.pi, math.pi),
+    speed_mps=st.floats(0.1, 0.5),
+    x_m=st.floats(-1.0, 0.0),
+    y_m=st.floats(2.5, 5.5),
+    grid_class=st.sampled_from([FixedSourceGrid, FloatSourceGrid]),
+)
+def test_the_maximum_moves_upwind_of_a_detection(heading_rad, speed_mps, x_m, y_m, grid_class):
+    """From the uniform prior, a steady wind and one hit at p: the most probable cell lies
+    upwind of p ((g - p) . u < 0) and near the upwind line through p."""
+    grid = grid_class(DEFAULT_SPEC)
+    ux, uy = speed_mps * math.cos(heading_rad), speed_mps * math.sin(heading_rad)
+    for _ in range(DEFAULT_SPEC.window):
+        grid.push_wind(ux, uy)
+    grid.update(x_m, y_m, True)
+    gx, gy = grid.argmax_xy()
+    along_m = ((gx - x_m) * ux + (gy - y_m) * uy) / speed_mps
+    across_m = abs(-(gx - x_m) * uy + (gy - y_m) * ux) / speed_mps
+    assert along_m < 0.0, (gx, gy)
+    assert across_m <= 2.0 * DEFAULT_SPEC.cell_m, (gx, gy)
+
+
+def test_a_miss_lowers_the_cells_upwind_of_the_robot():
+    fixed, ref = both(DEFAULT_SPEC)
+    for grid in (fixed, ref):
+        for _ in range(DEFAULT_SPEC.window):
+            grid.push_wind(0.0, 0.3)  # the air moves to +y: upwind is -y
+        grid.update(-0.5, 5.0, False)
+        posterior = grid.posterior()
+        ix = int((-0.5 - AREA.x_min_m) / DEFAULT_SPEC.cell_m)
+        upwind = posterior[int((4.0 - AREA.y_min_m) / DEFAULT_SPEC.cell_m), ix]
+        downwind = posterior[int((6.0 - AREA.y_min_m) / DEFAULT_SPEC.cell_m), ix]
+        assert upwind < downwind
+
+
+# ------------------------------------------------------------------ memory
+def _buffers(grid) -> dict[str, tuple[int, tuple[int, ...]]]:
+    """Every numpy buffer of a grid and its wind window: (data address, shape)."""
+    found = {}
+    for owner, prefix in ((grid, ""), (grid.wind, "wind.")):
+        for name, value in vars(owner).items():
+            if isinstance(value, np.ndarray):
+                found[prefix + name] = (value.ctypes.data, value.shape)
+    return found
+
+
+@pytest.mark.parametrize("grid_class", [FixedSourceGrid, FloatSourceGrid])
+def test_no_buffer_is_reallocated_across_updates_or_resets(grid_class):
+    grid = grid_class(DEFAULT_SPEC)
+    before = _buffers(grid)
+    assert len(before) >= 8
+    for k, (ux, uy, x, y, hit) in enumerate(random_run(3, updates=80)):
+        grid.push_wind(ux, uy)
+        grid.update(x, y, hit)
+        grid.max_probability()
+        if k == 40:
+            grid.reset()
+    assert _buffers(grid) == before
+
+
+def test_reset_forgets_the_map():
+    fixed, ref = both(DEFAULT_SPEC)
+    for ux, uy, x, y, hit in random_run(5, updates=30):
+        step((fixed, ref), ux, uy, x, y, hit)
+    for grid in (fixed, ref):
+        grid.reset()
+        assert grid.updates == 0
+        np.testing.assert_array_equal(grid.posterior(), np.full((90, 40), 1.0 / 3600))
