@@ -83,4 +83,6 @@ def run_benchmarks() -> dict:
     results.update(bench_fusion_trials())
     from osl_lite.bench_planners import bench_planners  # it imports percentiles_us from here
     results.update(bench_planners())
+    from osl_lite.hw.bench_serial import bench_serial
+    results.update(bench_serial())
     return results

@@ -60,7 +60,35 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="latency and speed benchmarks")
     p.add_argument("--json", type=Path, help="write the results here")
+
+    p = sub.add_parser("emulate", help="an emulated robot (OpenCR + sensor board) on ptys")
+    _add_robot_common(p)
+    p.add_argument("--seed", type=int, default=0, help="random seed of the emulated physics")
+    p.add_argument("--corrupt-every", type=int, default=0, metavar="N",
+                   help="send every Nth sample frame with a bit flipped (0 = never)")
+
+    p = sub.add_parser("run", help="one search on the robot over serial")
+    _add_robot_common(p)
+    p.add_argument("--opencr", required=True, help="OpenCR serial port, e.g. /dev/ttyACM0")
+    p.add_argument("--sensors", required=True, help="sensor-board serial port, e.g. /dev/ttyUSB0")
+    p.add_argument("--camera", default="none", help="'none' (no vision) or a camera index")
+    p.add_argument("--method", default="fusion", help="method (see `osl-lite methods`)")
+    p.add_argument("--out", type=Path, default=Path("runs/robot"),
+                   help="folder for steps.csv and run.json")
+
+    p = sub.add_parser("stop-motors", help="velocity zero and torque off (the service's stop hook)")
+    p.add_argument("--opencr", required=True, help="OpenCR serial port, e.g. /dev/ttyACM0")
+    p.add_argument("--config", type=Path, help="TOML file with [robot.opencr]")
     return parser
+
+
+def _add_robot_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenario", default="fusion-turbulent-v1",
+                   help="scenario id: the arena, the declared source, the start poses")
+    p.add_argument("--start", type=int, default=0, help="index of the scenario's start pose")
+    p.add_argument("--start-pose", metavar="X,Y,YAW", help="start pose [m, m, rad] instead")
+    p.add_argument("--config", type=Path,
+                   help="TOML file with [controller.*] / [scenario.*] / [robot.*]")
 
 
 def _overrides(path: Path | None) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -71,6 +99,34 @@ def _overrides(path: Path | None) -> tuple[dict[str, Any], dict[str, Any]]:
     controller_part, scenario_part = split_sections(read_toml(path))
     load_controller_config(controller_part)  # fail now, naming the key
     return controller_part, scenario_part
+
+
+def _robot_overrides(path: Path | None):
+    """(controller, scenario, robot) overrides; robot as a checked RobotIoParams."""
+    from osl_lite.config import load_controller_config, read_toml, split_sections
+    from osl_lite.hw.params import RobotIoParams
+    from osl_lite.params import override
+
+    if path is None:
+        return {}, {}, RobotIoParams()
+    data = read_toml(path)
+    robot_part = data.pop("robot", {})
+    controller_part, scenario_part = split_sections(data)
+    load_controller_config(controller_part)
+    return controller_part, scenario_part, override(RobotIoParams(), robot_part, "robot.")
+
+
+def _robot_start(args: argparse.Namespace, scenario):
+    from osl_lite.hw.robot_run import parse_pose
+
+    if args.start_pose is not None:
+        try:
+            return parse_pose(args.start_pose)
+        except ValueError as exc:
+            raise UsageError(f"--start-pose: {exc}") from None
+    if not 0 <= args.start < len(scenario.starts):
+        raise UsageError(f"--start must be in 0..{len(scenario.starts) - 1}, got {args.start}")
+    return scenario.starts[args.start]
 
 
 def _check_method(method: str) -> None:
@@ -205,6 +261,102 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_emulate(args: argparse.Namespace) -> int:
+    import signal
+    import threading
+
+    from osl_lite.hw.emulator import RobotEmulator
+
+    _, scenario_part, _ = _robot_overrides(args.config)
+    scenario = _scenario(args.scenario, scenario_part)
+    start_pose = _robot_start(args, scenario)
+    if args.corrupt_every < 0:
+        raise UsageError(f"--corrupt-every must be 0 or positive, got {args.corrupt_every}")
+    emulator = RobotEmulator(scenario, seed=args.seed, start_pose=start_pose,
+                             corrupt_every=args.corrupt_every)
+    stop = threading.Event()
+
+    def on_signal(signum: int, _frame: object) -> None:
+        stop.set()
+
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, on_signal)
+    with emulator:
+        opencr_path, sensors_path = emulator.paths
+        print(f"opencr: {opencr_path}", flush=True)
+        print(f"sensors: {sensors_path}", flush=True)
+        print(f"emulating {scenario.id} seed {args.seed} from ({start_pose.x_m}, {start_pose.y_m}, "
+              f"{start_pose.yaw_rad}) until SIGINT or SIGTERM", flush=True)
+        emulator.serve(stop)
+    pose = emulator.true_pose()
+    reached = ("not reached" if emulator.reached_source_s is None
+               else f"reached at {emulator.reached_source_s:.1f} s")
+    print(f"emulator stopped after {emulator.steps} steps: true pose ({pose.x_m:.2f}, "
+          f"{pose.y_m:.2f}) m, source {reached}, {emulator.velocity_writes} velocity writes")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from osl_lite.hw.robot_run import StartError, run_robot, summary_line
+    from osl_lite.hw.transport import PortError
+    from osl_lite.trials import controller_config_for
+
+    _setup_robot_logging()
+    controller_part, scenario_part, io_params = _robot_overrides(args.config)
+    _check_method(args.method)
+    scenario = _scenario(args.scenario, scenario_part)
+    start_pose = _robot_start(args, scenario)
+    _check_camera(args.camera)
+    config = controller_config_for(scenario, controller_part)
+    try:
+        summary = run_robot(args.opencr, args.sensors, scenario, args.method, config,
+                            start_pose, args.out, io_params)
+    except (PortError, StartError) as exc:
+        print(f"osl-lite: error: {exc}", file=sys.stderr)
+        return 1
+    print(summary_line(summary))
+    print(f"step log: {summary.log_path}")
+    return summary.exit_code
+
+
+def _check_camera(camera: str) -> None:
+    """'none' or a camera index; no detector is shipped yet, so an index is refused."""
+    if camera == "none":
+        return
+    if not camera.isdigit():
+        raise UsageError(f"--camera must be 'none' or a camera index (0, 1, ...), got {camera!r}")
+    models = Path(__file__).resolve().parent.parent / "models_onnx"
+    if not any(models.glob("*.onnx")):
+        raise UsageError(f"--camera {camera}: no plume detector model in {models}/ (none is "
+                         f"shipped yet); use --camera none")
+    raise UsageError(f"--camera {camera}: camera capture is not implemented in this build; "
+                     f"use --camera none")
+
+
+def cmd_stop_motors(args: argparse.Namespace) -> int:
+    from osl_lite.hw.robot_run import stop_motors
+    from osl_lite.hw.transport import PortError
+
+    _, _, io_params = _robot_overrides(args.config)
+    try:
+        failures = stop_motors(args.opencr, io_params)
+    except PortError as exc:
+        print(f"osl-lite: error: {exc}", file=sys.stderr)
+        return 1
+    if failures:
+        print(f"osl-lite: error: stop-motors on {args.opencr}: {'; '.join(failures)}",
+              file=sys.stderr)
+        return 1
+    print(f"motors stopped on {args.opencr}: velocity 0, torque off")
+    return 0
+
+
+def _setup_robot_logging() -> None:
+    import logging
+
+    logging.basicConfig(level=logging.INFO, format="osl-lite: %(message)s", stream=sys.stderr)
+
+
 def _write_json(path: Path, data: Any) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data, indent=2) + "\n")
@@ -213,6 +365,7 @@ def _write_json(path: Path, data: Any) -> None:
 COMMANDS = {
     "sim": cmd_sim, "trials": cmd_trials, "experiment": cmd_experiment,
     "scenarios": cmd_scenarios, "methods": cmd_methods, "bench": cmd_bench,
+    "emulate": cmd_emulate, "run": cmd_run, "stop-motors": cmd_stop_motors,
 }
 
 

@@ -6,7 +6,7 @@ the search.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from osl_lite.params import ConfigError, Params, param
 
@@ -23,7 +23,7 @@ class OpenCrParams(Params):
     wheel_separation_m: float = param(0.287, "m", 0.05, 1.0, "[TB3] waffle_pi.yaml")
     tick_to_rad: float = param(0.001533981, "rad/tick", 1e-5, 0.1, "[TB3] joint_state.hpp")
     heartbeat_period_s: float = param(0.1, "s", 0.01, 0.4, "[TB3] node; firmware times out at 0.5")
-    read_period_s: float = param(0.05, "s", 0.01, 1.0, "[TB3] node bulk read of 10..181")
+    read_period_s: float = param(0.05, "s", 0.01, 1.0, "[TB3] node; osl-lite reads once a step")
     reply_timeout_s: float = param(0.05, "s", 0.001, 1.0, "[G] a pty reply takes 0.3-3 ms")
     retries: int = param(2, "", 0, 10, "[G] bounded: a lost reply is retried this often")
     pose_source: str = param("wheels+imu", "", None, None, "[TB3] the node's use_imu default")
@@ -33,3 +33,20 @@ class OpenCrParams(Params):
         if self.pose_source not in POSE_SOURCES:
             valid = ", ".join(POSE_SOURCES)
             raise ConfigError(f"pose_source = {self.pose_source!r}: valid are {valid}")
+
+
+@dataclass(frozen=True)
+class SafetyParams(Params):
+    """When the robot run stops itself (osl_lite/hw/safety.py)."""
+
+    stale_sensor_s: float = param(0.5, "s", 0.05, 10.0, "[G] 5 missed samples of the 10 Hz board")
+    arena_margin_m: float = param(0.3, "m", 0.0, 5.0, "[G] pose estimate this far past a wall")
+    hello_timeout_s: float = param(2.5, "s", 0.1, 30.0, "[G] the board says hello every 1 s")
+
+
+@dataclass(frozen=True)
+class RobotIoParams:
+    """The [robot] section of a config file: [robot.opencr] and [robot.safety]."""
+
+    opencr: OpenCrParams = field(default_factory=OpenCrParams)
+    safety: SafetyParams = field(default_factory=SafetyParams)

@@ -1,0 +1,206 @@
+"""The real Turtlebot3 as a control-loop backend: OpenCR over DYNAMIXEL 2.0, sensor board.
+
+One loop step (osl_lite/loop.py calls read, then send):
+
+    read():  wait for the board's next Sample (at most stale_sensor_s, else SensorStale)
+             READ 10..181 from the OpenCR -> wheel ticks, IMU -> odometry pose
+             pose past the arena walls + margin -> OutsideArena
+             healthy: WATCHDOG=1 to systemd; SensorFrame(t, pose, MQ-3, wind, vision)
+    send():  at the source or out of time -> outcome set, STOP sent instead
+             WRITE the 24-byte velocity at 150, then the heartbeat at 19; never waits,
+             so the loop's STOP on its way out is written at once
+
+The board's 10 Hz stream paces the loop (run it with realtime=False): a step starts
+when a sample arrives, so the time from sample to command is the step's own work, not
+a wait for the next timer tick. `t_s` is host time since `start()` at the sample's
+arrival. The pose is wheel odometry from `start_pose`, with the IMU's yaw when
+`pose_source` is "wheels+imu" (the default). There is no laser driver yet: `laser` is
+always None, so obstacle flags never rise on the robot. Vision comes from an optional
+callable returning the latest VisionSample (None with `--camera none`).
+
+The search ends "found" when the pose estimate is within the success radius of the
+declared source (as the simulator scores a run) and "timeout" at the time limit.
+`stop()` writes velocity zero and torque off, each tried even if the other fails; it
+can be called any number of times and never raises.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from typing import Callable
+
+from osl_lite.hw import opencr
+from osl_lite.hw.dxl_master import DxlMaster
+from osl_lite.hw.odometry import WheelOdometry
+from osl_lite.hw.params import RobotIoParams
+from osl_lite.hw.safety import OutsideArena, SafetyStop, SensorStale, check_pose_in_arena
+from osl_lite.hw.sdnotify import Notifier
+from osl_lite.hw.sensor_board import SensorBoardLink, wind_from_sample
+from osl_lite.hw.transport import BytePort
+from osl_lite.sim.arena import Arena
+from osl_lite.types import STOP, Command, Pose, SensorFrame, VisionSample
+
+log = logging.getLogger("osl_lite.robot")
+
+STATUS_PERIOD_S = 1.0  # how often STATUS= goes to systemd [s]
+
+
+class OpenCrMismatch(RuntimeError):
+    """The device at the OpenCR port is not a Turtlebot3 OpenCR."""
+
+
+class RobotBackend:
+    """Backend over two ports. Call `start()` first; `outcome` None while searching."""
+
+    def __init__(self, opencr_port: BytePort, sensor_port: BytePort, start_pose: Pose,
+                 arena: Arena, source_xy_m: tuple[float, float], success_radius_m: float,
+                 time_limit_s: float, params: RobotIoParams | None = None,
+                 notifier: Notifier | None = None,
+                 vision: Callable[[], VisionSample | None] | None = None,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.params = params = params or RobotIoParams()
+        p = params.opencr
+        self.dxl_id = p.dxl_id
+        self.master = DxlMaster(opencr_port, p.reply_timeout_s, p.retries, clock)
+        self.board = SensorBoardLink(sensor_port, clock)
+        self.odometry = WheelOdometry(start_pose, p.wheel_radius_m, p.wheel_separation_m,
+                                      p.tick_to_rad, use_imu=p.pose_source == "wheels+imu")
+        self.arena = arena
+        self.source_xy_m = source_xy_m
+        self.success_radius_m = success_radius_m
+        self.time_limit_s = time_limit_s
+        self.notifier = notifier or Notifier(environ={})
+        self.vision = vision
+        self.clock = clock
+        self.outcome: str | None = None
+        self.state: opencr.OpenCrState | None = None
+        self._frame: SensorFrame | None = None
+        self._t0_s = 0.0
+        self._last_sample_s = 0.0
+        self._wind_seq: int | None = None
+        self._heartbeat = 0
+        self._last_heartbeat_s: float | None = None
+        self._last_status_s = -math.inf
+        self.torque_touched = False
+        self.fault: SafetyStop | None = None  # the first safety stop raised, kept for the log
+        self._started = False
+        self._fresh = False
+        self.stops = 0
+
+    @property
+    def frame(self) -> SensorFrame | None:
+        """The newest frame, None before start()."""
+        return self._frame
+
+    # ---------------------------------------------------------------- start-up
+    def start(self) -> None:
+        """Check both devices, enable torque with zero velocity, take the first sample."""
+        model, firmware = self.master.ping(self.dxl_id)
+        if model != opencr.MODEL_NUMBER:
+            raise OpenCrMismatch(
+                f"id {self.dxl_id} answered model number 0x{model:04X}, a Turtlebot3 OpenCR "
+                f"is 0x{opencr.MODEL_NUMBER:04X}"
+            )
+        hello = self.board.wait_hello(self.params.safety.hello_timeout_s)
+        log.info("OpenCR firmware %d, sensor board sketch %d, schema 0x%08X", firmware,
+                 hello.sketch_version, hello.schema_fingerprint)
+        self.torque_touched = True
+        self._write_velocity(STOP)
+        self.master.send(opencr.torque_packet(True, self.dxl_id), self.dxl_id)
+        self._t0_s = self.clock()
+        self._last_sample_s = self._t0_s
+        self._beat(force=True)
+        self._frame = self._next_frame()
+        self._fresh = True
+        self._started = True  # from now on healthy steps ping the watchdog (after READY)
+
+    # ---------------------------------------------------------------- backend
+    def read(self) -> SensorFrame:
+        """The frame of the next sample, waited for; once the search has an outcome, the
+        frame it ended on."""
+        assert self._frame is not None, "call start() first"
+        if not self._fresh and self.outcome is None:
+            self._frame = self._next_frame()
+            self._fresh = True
+        return self._frame
+
+    def send(self, command: Command) -> None:
+        frame = self._frame
+        assert frame is not None, "call start() first"
+        if self._at_source(frame.pose):
+            self.outcome = "found"
+        elif frame.t_s >= self.time_limit_s:
+            self.outcome = "timeout"
+        self._write_velocity(STOP if self.outcome else command)
+        self._fresh = False  # the next read() waits for a new sample; a stop never waits
+        self._beat()
+
+    def stop(self) -> bool:
+        """Velocity zero, then torque off; True when both were acknowledged. Never raises."""
+        self.stops += 1
+        ok = True
+        for what, packet in (("velocity zero", opencr.velocity_packet(STOP, self.dxl_id)),
+                             ("torque off", opencr.torque_packet(False, self.dxl_id))):
+            try:
+                self.master.send(packet, self.dxl_id)
+            except Exception as exc:  # the link may be the thing that failed
+                ok = False
+                log.error("stop: %s not acknowledged: %s", what, exc)
+        return ok
+
+    # ---------------------------------------------------------------- internals
+    def _at_source(self, pose: Pose) -> bool:
+        sx, sy = self.source_xy_m
+        return math.hypot(pose.x_m - sx, pose.y_m - sy) <= self.success_radius_m
+
+    def _write_velocity(self, command: Command) -> None:
+        self.master.send(opencr.velocity_packet(command, self.dxl_id), self.dxl_id)
+
+    def _beat(self, force: bool = False) -> None:
+        """Heartbeat at 19, from the healthy loop only (the firmware stops 0.5 s after)."""
+        now_s = self.clock()
+        period_s = self.params.opencr.heartbeat_period_s
+        if not force and self._last_heartbeat_s is not None and (
+                now_s - self._last_heartbeat_s < 0.9 * period_s):
+            return
+        self._heartbeat = (self._heartbeat + 1) & 0xFF
+        self.master.send(opencr.heartbeat_packet(self._heartbeat, self.dxl_id), self.dxl_id)
+        self._last_heartbeat_s = now_s
+
+    def _next_frame(self) -> SensorFrame:
+        safety = self.params.safety
+        got = self.board.next_sample(self._last_sample_s + safety.stale_sensor_s)
+        if got is None:
+            self.fault = SensorStale(
+                f"no sensor-board sample for {self.clock() - self._last_sample_s:.2f} s "
+                f"(limit stale_sensor_s = {safety.stale_sensor_s} s)"
+            )
+            raise self.fault
+        sample, arrival_s = got
+        self._last_sample_s = arrival_s
+        block = self.master.read(self.dxl_id, opencr.STATE_ADDRESS, opencr.STATE_BYTES)
+        self.state = state = opencr.parse_state(block)
+        pose = self.odometry.update(state.position_left_ticks, state.position_right_ticks,
+                                    state.imu_yaw_rad)
+        try:
+            check_pose_in_arena(pose, self.arena, safety.arena_margin_m)
+        except OutsideArena as exc:
+            self.fault = exc
+            raise
+        wind = None
+        if sample.wind_seq != self._wind_seq:
+            self._wind_seq = sample.wind_seq
+            wind = wind_from_sample(sample)
+        t_s = arrival_s - self._t0_s
+        if self._started:  # healthy: a fresh sample, a live OpenCR, a sane pose
+            self.notifier.watchdog()
+        if self._started and t_s - self._last_status_s >= STATUS_PERIOD_S:
+            self._last_status_s = t_s
+            self.notifier.status(
+                f"searching: t {t_s:.0f} s, pose ({pose.x_m:.2f}, {pose.y_m:.2f}) m, "
+                f"bad frames {self.board.bad_frames}"
+            )
+        return SensorFrame(t_s=t_s, pose=pose, mq3_adc=sample.mq3_adc, wind=wind, laser=None,
+                           vision=None if self.vision is None else self.vision())

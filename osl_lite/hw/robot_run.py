@@ -1,0 +1,217 @@
+"""One search on the robot (or the emulator) through the serial code, and every way it ends.
+
+    open ports -> RobotBackend.start() (ping, hello, torque on, velocity 0) -> READY=1
+    -> run_loop (paced by the sensor board) -> ...
+    -> always: hold signals, STOPPING=1, velocity 0 and torque off, step log flushed,
+       the reason logged and written to run.json
+
+| how it ends                 | outcome  | exit status |
+|-----------------------------|----------|-------------|
+| at the source / time limit  | found / timeout | 0    |
+| SIGTERM / SIGINT            | stopped  | 143 / 130   |
+| stale sensor, outside arena | fault    | 1           |
+| any other exception         | fault    | 1           |
+| a device missing or wrong at start-up | StartError (one line) | 1 |
+
+`stop_motors(url)` is the service's ExecStopPost: velocity 0, torque off, nothing else.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from osl_lite.config import ControllerConfig
+from osl_lite.controller import Controller
+from osl_lite.hw import opencr
+from osl_lite.hw import sensor_protocol as proto
+from osl_lite.hw.dxl_master import DxlMaster, DxlTimeout
+from osl_lite.hw.dynamixel import StatusError
+from osl_lite.hw.params import RobotIoParams
+from osl_lite.hw.robot_backend import OpenCrMismatch, RobotBackend
+from osl_lite.hw.safety import EXIT_FAULT, SafetyStop, SignalGuard, StopRequested
+from osl_lite.hw.sdnotify import Notifier
+from osl_lite.hw.sensor_board import BoardSilent
+from osl_lite.hw.transport import open_port
+from osl_lite.loop import run_loop
+from osl_lite.sim.scenarios import Scenario
+from osl_lite.steplog import StepLog
+from osl_lite.types import STOP, Pose, VisionSample
+
+log = logging.getLogger("osl_lite.robot")
+
+
+class _CountedLog(StepLog):
+    """The step log, counting its rows (the steps completed when a run is cut short)."""
+
+    rows = 0
+
+    def write(self, decision, step_us: float) -> None:
+        super().write(decision, step_us)
+        self.rows += 1
+
+
+class StartError(RuntimeError):
+    """A device is missing, silent or not what it should be; one line says which."""
+
+
+@dataclass
+class RunSummary:
+    """How a robot run ended and what the links counted (written to run.json)."""
+
+    outcome: str
+    reason: str
+    exit_code: int
+    time_s: float = 0.0
+    steps: int = 0
+    samples: int = 0
+    skipped_samples: int = 0
+    bad_frames: int = 0
+    bad_reasons: dict[str, int] = field(default_factory=dict)
+    board_error_reports: int = 0
+    dxl_transactions: int = 0
+    dxl_timeouts: int = 0
+    dxl_retries: int = 0
+    motors_stopped: bool = False
+    final_pose: tuple[float, float, float] | None = None
+    log_path: str = ""
+
+
+def run_robot(opencr_url: str, sensors_url: str, scenario: Scenario, method: str,
+              config: ControllerConfig, start_pose: Pose, out_dir: Path,
+              io_params: RobotIoParams | None = None, notifier: Notifier | None = None,
+              controller: Controller | None = None,
+              vision: Callable[[], VisionSample | None] | None = None,
+              time_limit_s: float | None = None) -> RunSummary:
+    """One search; always leaves the motors stopped. StartError when a device is wrong."""
+    io_params = io_params or RobotIoParams()
+    notifier = notifier or Notifier()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    log_path = out_dir / "steps.csv"
+    ports = [open_port(opencr_url)]
+    try:
+        ports.append(open_port(sensors_url, baud=proto.BAUD))
+        backend = RobotBackend(
+            ports[0], ports[1], start_pose, scenario.arena, scenario.source_xy_m,
+            scenario.success_radius_m,
+            scenario.time_limit_s if time_limit_s is None else time_limit_s,
+            io_params, notifier, vision)
+        controller = controller or Controller(config, method)
+        summary = _search(backend, controller, notifier, log_path)
+    finally:
+        for port in ports:
+            port.close()
+    summary.log_path = str(log_path)
+    (out_dir / "run.json").write_text(json.dumps(dataclasses.asdict(summary), indent=2) + "\n")
+    return summary
+
+
+def _search(backend: RobotBackend, controller: Controller, notifier: Notifier,
+            log_path: Path) -> RunSummary:
+    step_log: _CountedLog | None = None
+    with SignalGuard() as guard:
+        try:
+            _start(backend)
+            notifier.ready("searching")
+            step_log = _CountedLog(log_path)
+            report = run_loop(controller, backend, log=step_log, realtime=False)
+            summary = RunSummary(report.outcome, f"search ended: {report.outcome}", 0,
+                                 steps=report.steps)
+        except StartError:
+            guard.hold()
+            if backend.torque_touched:
+                backend.stop()
+            raise
+        except StopRequested as exc:
+            summary = RunSummary("stopped", exc.reason, exc.exit_code)
+        except SafetyStop as exc:
+            summary = RunSummary("fault", exc.reason, exc.exit_code)
+        except Exception as exc:  # the robot stops whatever went wrong
+            log.exception("exception in the control loop")
+            summary = _exception_summary(exc, guard.stop_requested or backend.fault)
+        guard.hold()  # from here on a signal cannot interrupt the stop
+        if step_log is not None:
+            step_log.close()
+            if summary.outcome in ("stopped", "fault"):
+                summary.steps = step_log.rows  # the steps completed before the cut
+        notifier.stopping(summary.reason)
+        summary.motors_stopped = backend.stop()
+    _fill_counters(summary, backend)
+    level = logging.INFO if summary.exit_code == 0 else logging.ERROR
+    log.log(level, "stopped (%s): %s; motors %s", summary.outcome, summary.reason,
+            "stopped" if summary.motors_stopped else "NOT CONFIRMED STOPPED")
+    return summary
+
+
+def _exception_summary(exc: Exception, first: SafetyStop | None) -> RunSummary:
+    """An exception in the loop; when it came while a stop was already on its way out
+    (the loop's own STOP failing, say), that first cause leads the reason."""
+    text = f"{type(exc).__name__}: {exc}"
+    if first is None:
+        return RunSummary("fault", f"exception: {text}", EXIT_FAULT)
+    outcome = "stopped" if isinstance(first, StopRequested) else "fault"
+    return RunSummary(outcome, f"{first.reason} (then {text})", first.exit_code)
+
+
+def _start(backend: RobotBackend) -> None:
+    """backend.start(), a missing or wrong device as a one-line StartError."""
+    try:
+        backend.start()
+    except (DxlTimeout, StatusError, OpenCrMismatch) as exc:
+        raise StartError(f"OpenCR: {exc}") from None
+    except (BoardSilent, proto.SchemaMismatchError) as exc:
+        raise StartError(str(exc)) from None
+
+
+def _fill_counters(summary: RunSummary, backend: RobotBackend) -> None:
+    frame = backend.frame
+    board, master = backend.board, backend.master
+    summary.time_s = round(frame.t_s, 3) if frame is not None else 0.0
+    summary.samples = board.samples
+    summary.skipped_samples = board.skipped_samples
+    summary.bad_frames = board.bad_frames
+    summary.bad_reasons = dict(board.decoder.bad_reasons)
+    summary.board_error_reports = board.error_reports
+    summary.dxl_transactions = master.transactions
+    summary.dxl_timeouts = master.timeouts
+    summary.dxl_retries = master.retried
+    pose = backend.odometry.pose
+    summary.final_pose = (round(pose.x_m, 3), round(pose.y_m, 3), round(pose.yaw_rad, 3))
+
+
+def stop_motors(opencr_url: str, io_params: RobotIoParams | None = None) -> list[str]:
+    """Velocity zero, then torque off; the failures, one line each (empty = both done)."""
+    p = (io_params or RobotIoParams()).opencr
+    port = open_port(opencr_url)
+    failures: list[str] = []
+    try:
+        master = DxlMaster(port, p.reply_timeout_s, p.retries)
+        for what, packet in (("velocity zero", opencr.velocity_packet(STOP, p.dxl_id)),
+                             ("torque off", opencr.torque_packet(False, p.dxl_id))):
+            try:
+                master.send(packet, p.dxl_id)
+            except (DxlTimeout, StatusError) as exc:
+                failures.append(f"{what}: {exc}")
+    finally:
+        port.close()
+    return failures
+
+
+def parse_pose(text: str) -> Pose:
+    """'x,y,yaw' in m, m, rad -> Pose; ValueError naming the format."""
+    parts = text.split(",")
+    try:
+        x_m, y_m, yaw_rad = (float(v) for v in parts)
+    except ValueError:
+        raise ValueError(f"pose must be 'x,y,yaw' in m, m, rad, got {text!r}") from None
+    return Pose(x_m, y_m, yaw_rad)
+
+
+def summary_line(summary: RunSummary) -> str:
+    return (f"{summary.outcome} ({summary.reason}) after {summary.time_s:.1f} s, "
+            f"{summary.steps} steps, {summary.samples} samples, {summary.bad_frames} bad frames, "
+            f"motors {'stopped' if summary.motors_stopped else 'NOT confirmed stopped'}")

@@ -1,0 +1,100 @@
+"""Why a robot run stops itself, and the signal guard that turns SIGTERM/SIGINT into a stop.
+
+Every stop path ends the same way (osl_lite/hw/robot_run.py): velocity zero, torque off,
+the reason logged, the step log flushed. This module only decides *that* the run must
+stop and says why, in one line:
+
+| reason              | raised where                                  | exit status |
+|---------------------|-----------------------------------------------|-------------|
+| signal              | SignalGuard: SIGTERM or SIGINT                | 128 + signal|
+| stale sensor        | RobotBackend.read: no sample for stale_sensor_s | 1         |
+| outside the arena   | RobotBackend.read: pose estimate past a wall + margin | 1   |
+| exception           | anything else raised in the loop              | 1           |
+
+Back-stops outside this process: the unit's ExecStopPost runs `osl-lite stop-motors`
+after any exit, and the firmware zeroes the velocity 0.5 s after the last heartbeat
+(sent only from the healthy loop).
+"""
+
+from __future__ import annotations
+
+import logging
+import signal
+from types import FrameType
+
+from osl_lite.sim.arena import Arena
+from osl_lite.types import Pose
+
+log = logging.getLogger("osl_lite.robot")
+
+EXIT_FAULT = 1
+
+
+class SafetyStop(Exception):
+    """The run must stop now; `reason` is one line for the log, `exit_code` for the shell."""
+
+    def __init__(self, reason: str, exit_code: int = EXIT_FAULT) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.exit_code = exit_code
+
+
+class SensorStale(SafetyStop):
+    """No fresh sensor-board sample for longer than allowed."""
+
+
+class OutsideArena(SafetyStop):
+    """The pose estimate left the arena: the odometry or the start pose is wrong."""
+
+
+class StopRequested(SafetyStop):
+    """SIGTERM or SIGINT: a clean stop that was asked for."""
+
+
+def check_pose_in_arena(pose: Pose, arena: Arena, margin_m: float) -> None:
+    """OutsideArena when the pose is more than margin_m outside the arena's walls."""
+    if (arena.x_min_m - margin_m <= pose.x_m <= arena.x_max_m + margin_m
+            and arena.y_min_m - margin_m <= pose.y_m <= arena.y_max_m + margin_m):
+        return
+    raise OutsideArena(
+        f"pose estimate ({pose.x_m:.2f}, {pose.y_m:.2f}) m is outside the arena "
+        f"x {arena.x_min_m}..{arena.x_max_m}, y {arena.y_min_m}..{arena.y_max_m} m "
+        f"by more than {margin_m} m"
+    )
+
+
+class SignalGuard:
+    """Context manager: the first SIGTERM or SIGINT raises StopRequested in the main
+    thread; after that, or once `hold()` is called (the stop path has begun), signals
+    are only logged, so nothing interrupts the motors being stopped. The previous
+    handlers come back on exit."""
+
+    SIGNALS = (signal.SIGTERM, signal.SIGINT)
+
+    def __init__(self) -> None:
+        self.received: list[str] = []
+        self.stop_requested: StopRequested | None = None
+        self._holding = False
+        self._previous: dict[int, object] = {}
+
+    def hold(self) -> None:
+        self._holding = True
+
+    def _handle(self, signum: int, _frame: FrameType | None) -> None:
+        name = signal.Signals(signum).name
+        self.received.append(name)
+        if self._holding:
+            log.warning("%s received while stopping: the stop goes on", name)
+            return
+        self._holding = True
+        self.stop_requested = StopRequested(f"{name} received", exit_code=128 + signum)
+        raise self.stop_requested
+
+    def __enter__(self) -> SignalGuard:
+        for signum in self.SIGNALS:
+            self._previous[signum] = signal.signal(signum, self._handle)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)  # type: ignore[arg-type]

@@ -1,0 +1,18 @@
+"""The serial benchmark's machinery (its timings are reported, never asserted)."""
+
+from osl_lite.hw import bench_serial
+
+
+def test_decode_benchmark_decodes_every_frame(monkeypatch):
+    monkeypatch.setattr(bench_serial, "DECODE_FRAMES", 300)
+    monkeypatch.setattr(bench_serial, "DECODE_REPEATS", 1)
+    assert bench_serial.bench_decode() > 0  # it asserts inside that all 300 came back clean
+
+
+def test_latency_benchmark_measures_every_sample_of_a_short_search():
+    stats = bench_serial.bench_loop_latency(search_s=2.0)
+    assert stats["samples"] >= 10
+    assert 0 < stats["p50"] <= stats["p99"] <= stats["max"]
+    assert stats["search"]["outcome"] == "timeout" and stats["search"]["bad_frames"] == 0
+    # one latency per sample the search used: none lost, none counted twice
+    assert abs(stats["samples"] - stats["search"]["steps"]) <= 2

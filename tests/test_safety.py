@@ -1,0 +1,218 @@
+"""Every way a robot run stops, proven against the emulator: motors zero, torque off,
+the reason logged, the step log flushed."""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import threading
+import time
+
+import pytest
+from emulator_harness import (
+    NEAR_SOURCE,
+    OSL_LITE,
+    ROOT,
+    SCENARIO,
+    HookedController,
+    motors_stopped,
+    running_emulator,
+    search,
+    wait_for,
+)
+
+from osl_lite.hw.params import RobotIoParams, SafetyParams
+from osl_lite.hw.safety import OutsideArena, SignalGuard, StopRequested, check_pose_in_arena
+from osl_lite.hw.sdnotify import Notifier
+from osl_lite.steplog import read_log
+from osl_lite.types import STOP, Command, Pose
+
+FAR_START = SCENARIO.starts[4]  # (-1.8, 0.7): nowhere near the source, nothing found soon
+
+
+def log_rows(path) -> list[dict]:
+    text = path.read_text()
+    assert text.endswith("\n"), "the step log was not flushed to its last row"
+    return read_log(path)
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_stops_the_motors_and_flushes_the_log(tmp_path, signum, code):
+    out = tmp_path / "run"
+    with running_emulator(start_pose=FAR_START) as emulator:
+        proc = subprocess.Popen(
+            OSL_LITE + ["run", "--opencr", emulator.paths[0], "--sensors", emulator.paths[1],
+                        "--start", "4", "--camera", "none", "--out", str(out)],
+            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            wait_for(lambda: emulator.velocity_command()[0] > 0, 20, "the robot to drive")
+            wait_for(lambda: emulator.velocity_writes > 15, 10, "a few steps")
+            assert emulator.torque_enabled()
+            proc.send_signal(signum)
+            _, err = proc.communicate(timeout=15)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+        assert motors_stopped(emulator)
+    assert proc.returncode == code
+    name = signal.Signals(signum).name
+    assert f"stopped (stopped): {name} received; motors stopped" in err
+    summary = json.loads((out / "run.json").read_text())
+    assert summary["outcome"] == "stopped" and summary["motors_stopped"] is True
+    rows = log_rows(out / "steps.csv")
+    assert summary["steps"] - 1 <= len(rows) <= summary["steps"] and len(rows) >= 15
+
+
+class NotifyListener:
+    """systemd's side: (arrival time, message) for each datagram, read by a thread."""
+
+    def __init__(self, path: str) -> None:
+        self.sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+        self.sock.bind(path)
+        self.sock.settimeout(0.05)
+        self.messages: list[tuple[float, str]] = []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._collect, daemon=True)
+        self._thread.start()
+
+    def _collect(self) -> None:
+        while not self._stop.is_set():
+            try:
+                self.messages.append((time.monotonic(), self.sock.recv(4096).decode()))
+            except TimeoutError:
+                pass
+
+    def close(self) -> list[tuple[float, str]]:
+        self._stop.set()
+        self._thread.join(timeout=2)
+        self.sock.close()
+        return self.messages
+
+
+def test_a_stale_sensor_stops_the_motors_and_the_watchdog_pings(tmp_path):
+    listener = NotifyListener(str(tmp_path / "notify"))
+    paused_at = []
+    try:
+        notifier = Notifier(environ={"NOTIFY_SOCKET": str(tmp_path / "notify"),
+                                     "WATCHDOG_USEC": "200000"})
+        with running_emulator(start_pose=FAR_START) as emulator:
+
+            def hook(step):
+                if step == 10:
+                    emulator.pause_sensors = True
+                    paused_at.append(time.monotonic())
+
+            summary = search(emulator, tmp_path / "run", controller=HookedController(hook),
+                             start_pose=FAR_START, notifier=notifier)
+            stopped_at = time.monotonic()
+            assert motors_stopped(emulator)
+    finally:
+        messages = listener.close()
+    assert (summary.outcome, summary.exit_code, summary.motors_stopped) == ("fault", 1, True)
+    assert summary.reason.startswith("no sensor-board sample for 0.5")
+    assert stopped_at - paused_at[0] >= 0.5
+    pings = [t for t, m in messages if m == "WATCHDOG=1"]
+    assert len([t for t in pings if t < paused_at[0]]) >= 5
+    assert not [t for t in pings if t > paused_at[0] + 0.1], "watchdog pinged while stale"
+    assert messages[-1][1].startswith("STOPPING=1\nSTATUS=no sensor-board sample")
+    assert len(log_rows(tmp_path / "run" / "steps.csv")) == 11
+
+
+def test_a_pose_outside_the_arena_stops_the_motors(tmp_path):
+    # the run is told a wrong start pose near the east wall; the robot drives forward
+    told = Pose(3.5, -0.5, 0.0)
+    params = RobotIoParams(safety=SafetyParams(arena_margin_m=0.1))
+    with running_emulator(start_pose=NEAR_SOURCE) as emulator:
+        summary = search(emulator, tmp_path / "run", start_pose=told, io_params=params,
+                         controller=HookedController(lambda step: Command(0.2, 0.0)))
+        assert motors_stopped(emulator)
+    assert (summary.outcome, summary.exit_code, summary.motors_stopped) == ("fault", 1, True)
+    assert "is outside the arena x -4.4..3.8" in summary.reason
+    x_m = summary.final_pose[0]
+    assert 3.9 <= x_m < 3.95  # stopped on the first step past wall + margin (0.02 m/step)
+    assert len(log_rows(tmp_path / "run" / "steps.csv")) == summary.steps
+
+
+def test_an_exception_in_the_loop_stops_the_motors(tmp_path):
+    def hook(step):
+        if step == 8:
+            raise RuntimeError("injected fault")
+
+    with running_emulator(start_pose=FAR_START) as emulator:
+        summary = search(emulator, tmp_path / "run", start_pose=FAR_START,
+                         controller=HookedController(hook))
+        assert motors_stopped(emulator)
+    assert (summary.outcome, summary.exit_code) == ("fault", 1)
+    assert summary.reason == "exception: RuntimeError: injected fault"
+    assert summary.steps == 8 and len(log_rows(tmp_path / "run" / "steps.csv")) == 8
+    assert json.loads((tmp_path / "run" / "run.json").read_text())["reason"] == summary.reason
+
+
+def test_a_lost_opencr_link_is_a_fault_and_the_firmware_heartbeat_stops_the_robot(tmp_path):
+    with running_emulator(start_pose=FAR_START) as emulator:
+
+        def hook(step):
+            if step == 8:
+                emulator.slave.dxl_id = 99  # the OpenCR falls silent for id 200
+
+        summary = search(emulator, tmp_path / "run", start_pose=FAR_START,
+                         controller=HookedController(hook))
+        assert summary.outcome == "fault" and "DxlTimeout" in summary.reason
+        assert summary.motors_stopped is False  # nothing acknowledged: said, not hidden
+        assert emulator.velocity_command()[0] > 0  # the last command is still in the table
+        time.sleep(0.6)  # no heartbeat since the link went: the firmware's dead-man rule
+        assert emulator.slave.command(time.monotonic()) == STOP
+
+
+def test_a_stale_sensor_stays_the_reason_when_the_stop_itself_then_fails(tmp_path):
+    params = RobotIoParams(safety=SafetyParams(stale_sensor_s=1.0))
+    with running_emulator(start_pose=FAR_START) as emulator:
+
+        def silence_opencr():
+            emulator.slave.dxl_id = 99
+
+        def hook(step):
+            if step == 8:
+                emulator.pause_sensors = True  # stale 1 s from now ...
+                threading.Timer(0.3, silence_opencr).start()  # ... the OpenCR gone before
+
+        summary = search(emulator, tmp_path / "run", start_pose=FAR_START, io_params=params,
+                         controller=HookedController(hook))
+    assert (summary.outcome, summary.exit_code, summary.motors_stopped) == ("fault", 1, False)
+    assert summary.reason.startswith("no sensor-board sample for 1.0")
+    assert "(then DxlTimeout: no status packet from id 200" in summary.reason
+
+
+def test_malformed_frames_are_counted_and_skipped_never_fatal(tmp_path):
+    with running_emulator(start_pose=FAR_START, corrupt_every=2) as emulator:
+        summary = search(emulator, tmp_path / "run", start_pose=FAR_START, time_limit_s=4.0)
+        corrupted = emulator.samples_sent // 2
+        assert motors_stopped(emulator)
+    assert (summary.outcome, summary.exit_code) == ("timeout", 0)
+    assert corrupted >= 15 and summary.bad_frames >= corrupted
+    assert set(summary.bad_reasons) <= {"cobs", "crc", "short", "length", "unknown id"}
+    assert summary.steps >= 15
+
+
+def test_check_pose_in_arena_allows_the_margin_only():
+    arena = SCENARIO.arena
+    check_pose_in_arena(Pose(arena.x_max_m + 0.29, arena.y_min_m - 0.29, 0.0), arena, 0.3)
+    for pose in (Pose(arena.x_max_m + 0.31, 0.0, 0.0), Pose(0.0, arena.y_min_m - 0.31, 0.0),
+                 Pose(arena.x_min_m - 0.31, 0.0, 0.0), Pose(0.0, arena.y_max_m + 0.31, 0.0)):
+        with pytest.raises(OutsideArena, match="outside the arena"):
+            check_pose_in_arena(pose, arena, 0.3)
+
+
+def test_signal_guard_raises_once_then_holds_and_restores_the_handlers():
+    before = signal.getsignal(signal.SIGTERM)
+    with SignalGuard() as guard:
+        with pytest.raises(StopRequested) as raised:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1.0)  # the handler runs here
+        assert raised.value.exit_code == 143 and raised.value.reason == "SIGTERM received"
+        os.kill(os.getpid(), signal.SIGTERM)  # the stop path is running: only logged
+        time.sleep(0.05)
+    assert guard.received == ["SIGTERM", "SIGTERM"]
+    assert signal.getsignal(signal.SIGTERM) == before
