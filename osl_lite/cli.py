@@ -61,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="latency and speed benchmarks")
     p.add_argument("--json", type=Path, help="write the results here")
 
-    p = sub.add_parser("emulate", help="an emulated robot (OpenCR + sensor board) on ptys")
+    p = sub.add_parser("emulate", help="an emulated robot (OpenCR, sensor board, laser) on ptys")
     _add_robot_common(p)
     p.add_argument("--seed", type=int, default=0, help="random seed of the emulated physics")
     p.add_argument("--corrupt-every", type=int, default=0, metavar="N",
@@ -71,6 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_robot_common(p)
     p.add_argument("--opencr", required=True, help="OpenCR serial port, e.g. /dev/ttyACM0")
     p.add_argument("--sensors", required=True, help="sensor-board serial port, e.g. /dev/ttyUSB0")
+    p.add_argument("--laser", metavar="PATH",
+                   help="LDS-02 laser serial port, e.g. /dev/ttyUSB1 (default: no laser)")
     p.add_argument("--camera", default="none", help="'none' (no vision) or a camera index")
     p.add_argument("--method", default="fusion", help="method (see `osl-lite methods`)")
     p.add_argument("--out", type=Path, default=Path("runs/robot"),
@@ -285,6 +287,7 @@ def cmd_emulate(args: argparse.Namespace) -> int:
         opencr_path, sensors_path = emulator.paths
         print(f"opencr: {opencr_path}", flush=True)
         print(f"sensors: {sensors_path}", flush=True)
+        print(f"laser: {emulator.laser_path}", flush=True)
         print(f"emulating {scenario.id} seed {args.seed} from ({start_pose.x_m}, {start_pose.y_m}, "
               f"{start_pose.yaw_rad}) until SIGINT or SIGTERM", flush=True)
         emulator.serve(stop)
@@ -310,7 +313,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = controller_config_for(scenario, controller_part)
     try:
         summary = run_robot(args.opencr, args.sensors, scenario, args.method, config,
-                            start_pose, args.out, io_params)
+                            start_pose, args.out, io_params, laser_url=args.laser)
     except (PortError, StartError) as exc:
         print(f"osl-lite: error: {exc}", file=sys.stderr)
         return 1

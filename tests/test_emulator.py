@@ -25,6 +25,7 @@ from emulator_harness import (
 from osl_lite.hw import opencr
 from osl_lite.hw.dxl_master import DxlMaster
 from osl_lite.hw.params import OpenCrParams, RobotIoParams
+from osl_lite.hw.robot_backend import LaserLink
 from osl_lite.hw.robot_run import StartError
 from osl_lite.hw.sdnotify import Notifier
 from osl_lite.hw.sensor_board import SensorBoardLink
@@ -158,9 +159,10 @@ def test_emulate_prints_the_device_paths_and_stops_on_sigterm():
         lines_queue: queue.Queue[str] = queue.Queue()
         threading.Thread(target=lambda: [lines_queue.put(line) for line in proc.stdout],
                          daemon=True).start()
-        lines = [lines_queue.get(timeout=15), lines_queue.get(timeout=5)]
+        lines = [lines_queue.get(timeout=15), lines_queue.get(timeout=5),
+                 lines_queue.get(timeout=5)]
         paths = dict(line.strip().split(": ") for line in lines)
-        assert set(paths) == {"opencr", "sensors"}
+        assert list(paths) == ["opencr", "sensors", "laser"]
         assert all(os.path.exists(p) for p in paths.values())
         port = open_port(paths["opencr"])
         try:
@@ -170,6 +172,13 @@ def test_emulate_prints_the_device_paths_and_stops_on_sigterm():
         port = open_port(paths["sensors"], baud=115200)
         try:
             SensorBoardLink(port).wait_hello(3.0)  # raises on a wrong fingerprint or silence
+        finally:
+            port.close()
+        port = open_port(paths["laser"], baud=115200)
+        try:
+            laser = LaserLink(port)
+            laser.wait_first_scan(3.0)  # raises LaserSilent when no revolution comes
+            assert len(laser.latest.ranges_m) == 460 and laser.decoder.bad_packets == 0
         finally:
             port.close()
         proc.send_signal(signal.SIGTERM)

@@ -1,8 +1,10 @@
-"""A Turtlebot3 on pseudo-terminals: the emulated OpenCR and sensor board, simulator physics.
+"""A Turtlebot3 on pseudo-terminals: the emulated OpenCR, sensor board and LDS-02, simulator
+physics.
 
 `osl-lite emulate` runs one of these; tests and the serial benchmark run it in a thread.
-Two pty pairs (os.openpty): the host code opens the slave ends (printed device paths)
-exactly as it opens /dev/ttyACM0 and the board's port on the robot.
+Three pty pairs (os.openpty): the host code opens the slave ends (printed device paths)
+exactly as it opens /dev/ttyACM0, the board's port and the laser's port on the robot.
+`paths` is (opencr, sensors), `laser_path` the third (None with laser=False).
 
 - OpenCR end: every byte that arrives goes to `OpenCrSlave` (opencr_slave.py), which
   answers PING, READ and WRITE at ID 200 from its control table at once. The motors
@@ -14,6 +16,10 @@ exactly as it opens /dev/ttyACM0 and the board's port on the robot.
 - Sensor-board end: after each physics step one Sample (the simulator's MQ-3 reading
   and, when the WindSonic had a new output, its speed and FROM direction) goes out
   through the generated codec; a Hello at start-up and every second.
+- Laser end: after each physics step, before the Sample, the LD08 packets of one control
+  period of rotation (2300 points/s, 360 x the simulator's laser rate in deg/s) read from
+  the simulator's latest scan (lds02.Lds02Streamer), so a host that has the Sample also
+  has the packets of that period.
 
 The simulator is set up to never end an episode: the success radius is 0, collisions
 only block the move, the time limit is far away. Whether the robot reached the source
@@ -21,7 +27,9 @@ only block the move, the time limit is far away. Whether the robot reached the s
 
 For tests: `pause_sensors` stops the sample stream, `corrupt_every = N` sends every Nth
 sample frame with one bit flipped and a few garbage bytes before it, and
-`latencies_s` holds, for each sample, the time until the next velocity write arrived.
+`latencies_s` holds, for each sample, the time until the next velocity write arrived;
+`pause_laser` stops the laser stream (the rotation goes on unseen), `corrupt_laser_every
+= N` flips one bit in every Nth laser packet.
 """
 
 from __future__ import annotations
@@ -39,10 +47,11 @@ from typing import Callable
 from osl_lite.hw import dynamixel as dxl
 from osl_lite.hw import opencr
 from osl_lite.hw import sensor_protocol as proto
+from osl_lite.hw.lds02 import Lds02Streamer
 from osl_lite.hw.opencr_slave import OpenCrSlave
 from osl_lite.sim.env import OslEnv
 from osl_lite.sim.scenarios import Scenario
-from osl_lite.types import Pose
+from osl_lite.types import LaserScan, Pose
 
 WHEEL_RADIUS_M = 0.033  # [m] Waffle Pi wheel, as OpenCrParams
 HELLO_PERIOD_S = 1.0  # [s] as the sketch
@@ -71,7 +80,8 @@ class RobotEmulator:
     def __init__(self, scenario: Scenario, seed: int = 0, start_index: int = 0,
                  start_pose: Pose | None = None,
                  fingerprint: int = proto.SCHEMA_FINGERPRINT, corrupt_every: int = 0,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic, laser: bool = True,
+                 corrupt_laser_every: int = 0) -> None:
         self.scenario = scenario
         self.env = OslEnv(emulated_scenario(scenario, start_pose))
         self.seed = seed
@@ -99,6 +109,14 @@ class RobotEmulator:
         self._fds: list[int] = []
         self._opencr_fd = self._sensor_fd = -1
         self.paths: tuple[str, str] | None = None
+        self.laser = laser
+        self.laser_path: str | None = None
+        self._laser_fd = -1
+        self._scan: LaserScan | None = None  # the simulator's latest
+        self.streamer = Lds02Streamer(speed_degps=360.0 * scenario.sensors.laser.rate_hz)
+        self.pause_laser = False
+        self.corrupt_laser_every = corrupt_laser_every
+        self.laser_packets_sent = 0
         self._t0_s = 0.0
         self._last_hello_s = -math.inf
         self.ready = threading.Event()
@@ -106,17 +124,19 @@ class RobotEmulator:
     # ------------------------------------------------------------------ set-up
     def open(self) -> tuple[str, str]:
         """Reset the simulator (plume spin-up), create both ptys; their device paths."""
-        self.env.reset(seed=self.seed, start_index=self.start_index)
+        self._scan = self.env.reset(seed=self.seed, start_index=self.start_index).laser
         ends = []
-        for _ in range(2):
+        for _ in range(3 if self.laser else 2):
             near, far = os.openpty()
             tty.setraw(near)
             tty.setraw(far)
             os.set_blocking(near, False)
             self._fds += [near, far]  # keep `far` open: the pty lives between clients
             ends.append((near, os.ttyname(far)))
-        (self._opencr_fd, opencr_path), (self._sensor_fd, sensors_path) = ends
+        (self._opencr_fd, opencr_path), (self._sensor_fd, sensors_path) = ends[:2]
         self.paths = (opencr_path, sensors_path)
+        if self.laser:
+            self._laser_fd, self.laser_path = ends[2]
         self._t0_s = self.clock()
         return self.paths
 
@@ -145,11 +165,14 @@ class RobotEmulator:
         self._send_hello(self.clock())
         while not stop.is_set():
             wait_s = max(0.0, min(next_tick_s - self.clock(), 0.05))
-            readable, _, _ = select.select([self._opencr_fd, self._sensor_fd], [], [], wait_s)
+            fds = [self._opencr_fd, self._sensor_fd] + ([self._laser_fd] if self.laser else [])
+            readable, _, _ = select.select(fds, [], [], wait_s)
             if self._opencr_fd in readable:
                 self._answer(self._read(self._opencr_fd))
             if self._sensor_fd in readable:
                 self._read(self._sensor_fd)  # the host sends the board nothing it needs
+            if self._laser_fd in readable:
+                self._read(self._laser_fd)  # nor the laser
             now_s = self.clock()
             if now_s >= next_tick_s:
                 self._tick(now_s)
@@ -221,6 +244,10 @@ class RobotEmulator:
             self.reached_source_s = now_s - self._t0_s
         if now_s - self._last_hello_s >= HELLO_PERIOD_S:
             self._send_hello(now_s)
+        if result.frame.laser is not None:
+            self._scan = result.frame.laser
+        if self.laser:
+            self._send_laser(now_s)
         if not self.pause_sensors:
             self._send_sample(result.frame, now_s)
 
@@ -261,6 +288,24 @@ class RobotEmulator:
         else:
             self._sample_sent_s = self.clock()
         self._write(self._sensor_fd, wire)
+
+    # ------------------------------------------------------------------ laser
+    def _send_laser(self, now_s: float) -> None:
+        if self._scan is None:
+            return
+        packets = self.streamer.stream(self._scan, self.period_s, self._board_ms(now_s))
+        if self.pause_laser:
+            return
+        wire = bytearray()
+        for packet in packets:
+            self.laser_packets_sent += 1
+            if self.corrupt_laser_every and self.laser_packets_sent % self.corrupt_laser_every == 0:
+                flipped = bytearray(packet)
+                bit = (self.laser_packets_sent * 13) % (8 * len(packet))
+                flipped[bit // 8] ^= 1 << (bit % 8)
+                packet = bytes(flipped)
+            wire += packet
+        self._write(self._laser_fd, bytes(wire))
 
     # ------------------------------------------------------------------ inspection
     def torque_enabled(self) -> bool:

@@ -42,6 +42,10 @@ class SafetyParams(Params):
     stale_sensor_s: float = param(0.5, "s", 0.05, 10.0, "[G] 5 missed samples of the 10 Hz board")
     arena_margin_m: float = param(0.3, "m", 0.0, 5.0, "[G] pose estimate this far past a wall")
     hello_timeout_s: float = param(2.5, "s", 0.1, 30.0, "[G] the board says hello every 1 s")
+    # The laser (--laser): no whole revolution for this long stops the run; 5 Hz = 0.2 s each.
+    stale_laser_s: float = param(0.6, "s", 0.1, 10.0, "[G] 3 revolutions of a 5 Hz LDS-02")
+    laser_start_timeout_s: float = param(3.0, "s", 0.2, 30.0,
+                                         "[G] first revolution at start, spin-up included")
 
 
 @dataclass(frozen=True)

@@ -1,11 +1,14 @@
-"""The real Turtlebot3 as a control-loop backend: OpenCR over DYNAMIXEL 2.0, sensor board.
+"""The real Turtlebot3 as a control-loop backend: OpenCR over DYNAMIXEL 2.0, sensor board,
+and optionally the LDS-02 laser.
 
 One loop step (osl_lite/loop.py calls read, then send):
 
     read():  wait for the board's next Sample (at most stale_sensor_s, else SensorStale)
              READ 10..181 from the OpenCR -> wheel ticks, IMU -> odometry pose
              pose past the arena walls + margin -> OutsideArena
-             healthy: WATCHDOG=1 to systemd; SensorFrame(t, pose, MQ-3, wind, vision)
+             laser port (if any): read what it has, never wait; no whole revolution
+             for stale_laser_s -> LaserStale
+             healthy: WATCHDOG=1 to systemd; SensorFrame(t, pose, MQ-3, wind, laser, vision)
     send():  at the source or out of time -> outcome set, STOP sent instead
              WRITE the 24-byte velocity at 150, then the heartbeat at 19; never waits,
              so the loop's STOP on its way out is written at once
@@ -14,9 +17,13 @@ The board's 10 Hz stream paces the loop (run it with realtime=False): a step sta
 when a sample arrives, so the time from sample to command is the step's own work, not
 a wait for the next timer tick. `t_s` is host time since `start()` at the sample's
 arrival. The pose is wheel odometry from `start_pose`, with the IMU's yaw when
-`pose_source` is "wheels+imu" (the default). There is no laser driver yet: `laser` is
-always None, so obstacle flags never rise on the robot. Vision comes from an optional
-callable returning the latest VisionSample (None with `--camera none`).
+`pose_source` is "wheels+imu" (the default). With a laser port (`--laser`), the LDS-02
+stream is decoded by osl_lite/hw/lds02.py; a frame carries the newest whole revolution
+that arrived since the previous frame, else None (as in the simulator, the laser runs at
+its own 5 Hz). Without one, `laser` is always None and obstacle flags never rise. At
+start the laser must deliver a revolution within laser_start_timeout_s, before torque
+is enabled. Vision comes from an optional callable returning the latest VisionSample
+(None with `--camera none`).
 
 The search ends "found" when the pose estimate is within the success radius of the
 declared source (as the simulator scores a run) and "timeout" at the time limit.
@@ -33,14 +40,21 @@ from typing import Callable
 
 from osl_lite.hw import opencr
 from osl_lite.hw.dxl_master import DxlMaster
+from osl_lite.hw.lds02 import Lds02Decoder
 from osl_lite.hw.odometry import WheelOdometry
 from osl_lite.hw.params import RobotIoParams
-from osl_lite.hw.safety import OutsideArena, SafetyStop, SensorStale, check_pose_in_arena
+from osl_lite.hw.safety import (
+    LaserStale,
+    OutsideArena,
+    SafetyStop,
+    SensorStale,
+    check_pose_in_arena,
+)
 from osl_lite.hw.sdnotify import Notifier
 from osl_lite.hw.sensor_board import SensorBoardLink, wind_from_sample
 from osl_lite.hw.transport import BytePort
 from osl_lite.sim.arena import Arena
-from osl_lite.types import STOP, Command, Pose, SensorFrame, VisionSample
+from osl_lite.types import STOP, Command, LaserScan, Pose, SensorFrame, VisionSample
 
 log = logging.getLogger("osl_lite.robot")
 
@@ -51,20 +65,72 @@ class OpenCrMismatch(RuntimeError):
     """The device at the OpenCR port is not a Turtlebot3 OpenCR."""
 
 
+class LaserSilent(TimeoutError):
+    """The laser port delivered no whole LDS-02 revolution in time at start-up."""
+
+
+class LaserLink:
+    """The host's end of the LDS-02: reads whatever the port has, never waits.
+
+    `latest` is the newest revolution not yet handed out (older ones in the same read are
+    superseded, counted in `skipped_scans`); `last_scan_s` the host time it arrived."""
+
+    MAX_READS = 16  # per poll: drains a pty's 4 KiB chunks, bounded
+
+    def __init__(self, port: BytePort, clock: Callable[[], float] = time.monotonic) -> None:
+        self.port = port
+        self.clock = clock
+        self.decoder = Lds02Decoder()
+        self.latest: LaserScan | None = None
+        self.last_scan_s: float | None = None
+        self.skipped_scans = 0
+
+    def poll(self) -> None:
+        for _ in range(self.MAX_READS):
+            waiting = self.port.in_waiting
+            if not waiting:
+                return
+            scans = self.decoder.feed(self.port.read(waiting))
+            if scans:
+                self.skipped_scans += len(scans) - 1 + (self.latest is not None)
+                self.latest = scans[-1]
+                self.last_scan_s = self.clock()
+
+    def take(self) -> LaserScan | None:
+        scan, self.latest = self.latest, None
+        return scan
+
+    def wait_first_scan(self, timeout_s: float) -> None:
+        """Drop what was buffered, then wait for a whole revolution; LaserSilent if none."""
+        self.port.reset_input_buffer()
+        deadline_s = self.clock() + timeout_s
+        while self.latest is None:
+            if self.clock() >= deadline_s:
+                raise LaserSilent(
+                    f"laser: no LDS-02 revolution within {timeout_s} s "
+                    f"({self.decoder.packet_decoder.packets} good packets, "
+                    f"{self.decoder.bad_packets} bad)")
+            self.poll()
+            time.sleep(0.005)
+
+
 class RobotBackend:
-    """Backend over two ports. Call `start()` first; `outcome` None while searching."""
+    """Backend over two ports, three with the laser. Call `start()` first; `outcome` None
+    while searching."""
 
     def __init__(self, opencr_port: BytePort, sensor_port: BytePort, start_pose: Pose,
                  arena: Arena, source_xy_m: tuple[float, float], success_radius_m: float,
                  time_limit_s: float, params: RobotIoParams | None = None,
                  notifier: Notifier | None = None,
                  vision: Callable[[], VisionSample | None] | None = None,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic,
+                 laser_port: BytePort | None = None) -> None:
         self.params = params = params or RobotIoParams()
         p = params.opencr
         self.dxl_id = p.dxl_id
         self.master = DxlMaster(opencr_port, p.reply_timeout_s, p.retries, clock)
         self.board = SensorBoardLink(sensor_port, clock)
+        self.laser = None if laser_port is None else LaserLink(laser_port, clock)
         self.odometry = WheelOdometry(start_pose, p.wheel_radius_m, p.wheel_separation_m,
                                       p.tick_to_rad, use_imu=p.pose_source == "wheels+imu")
         self.arena = arena
@@ -106,6 +172,9 @@ class RobotBackend:
         hello = self.board.wait_hello(self.params.safety.hello_timeout_s)
         log.info("OpenCR firmware %d, sensor board sketch %d, schema 0x%08X", firmware,
                  hello.sketch_version, hello.schema_fingerprint)
+        if self.laser is not None:
+            self.laser.wait_first_scan(self.params.safety.laser_start_timeout_s)
+            log.info("laser: LDS-02 revolutions of %d beams", len(self.laser.latest.ranges_m))
         self.torque_touched = True
         self._write_velocity(STOP)
         self.master.send(opencr.torque_packet(True, self.dxl_id), self.dxl_id)
@@ -189,6 +258,7 @@ class RobotBackend:
         except OutsideArena as exc:
             self.fault = exc
             raise
+        laser = self._next_scan()
         wind = None
         if sample.wind_seq != self._wind_seq:
             self._wind_seq = sample.wind_seq
@@ -202,5 +272,21 @@ class RobotBackend:
                 f"searching: t {t_s:.0f} s, pose ({pose.x_m:.2f}, {pose.y_m:.2f}) m, "
                 f"bad frames {self.board.bad_frames}"
             )
-        return SensorFrame(t_s=t_s, pose=pose, mq3_adc=sample.mq3_adc, wind=wind, laser=None,
+        return SensorFrame(t_s=t_s, pose=pose, mq3_adc=sample.mq3_adc, wind=wind, laser=laser,
                            vision=None if self.vision is None else self.vision())
+
+    def _next_scan(self) -> LaserScan | None:
+        """The newest revolution since the last frame; LaserStale when there has been none
+        for stale_laser_s. None without a laser port."""
+        if self.laser is None:
+            return None
+        self.laser.poll()
+        limit_s = self.params.safety.stale_laser_s
+        age_s = self.clock() - (self.laser.last_scan_s or self._t0_s)
+        if age_s > limit_s:
+            self.fault = LaserStale(
+                f"no laser revolution for {age_s:.2f} s (limit stale_laser_s = {limit_s} s; "
+                f"{self.laser.decoder.bad_packets} bad packets)"
+            )
+            raise self.fault
+        return self.laser.take()

@@ -9,9 +9,11 @@
 |-----------------------------|----------|-------------|
 | at the source / time limit  | found / timeout | 0    |
 | SIGTERM / SIGINT            | stopped  | 143 / 130   |
-| stale sensor, outside arena | fault    | 1           |
+| stale sensor, stale laser, outside arena | fault | 1   |
 | any other exception         | fault    | 1           |
 | a device missing or wrong at start-up | StartError (one line) | 1 |
+
+The laser (`laser_url`, `--laser`) is optional: without it no scan reaches the controller.
 
 `stop_motors(url)` is the service's ExecStopPost: velocity 0, torque off, nothing else.
 """
@@ -31,8 +33,9 @@ from osl_lite.hw import opencr
 from osl_lite.hw import sensor_protocol as proto
 from osl_lite.hw.dxl_master import DxlMaster, DxlTimeout
 from osl_lite.hw.dynamixel import StatusError
+from osl_lite.hw.lds02 import BAUD as LASER_BAUD
 from osl_lite.hw.params import RobotIoParams
-from osl_lite.hw.robot_backend import OpenCrMismatch, RobotBackend
+from osl_lite.hw.robot_backend import LaserSilent, OpenCrMismatch, RobotBackend
 from osl_lite.hw.safety import EXIT_FAULT, SafetyStop, SignalGuard, StopRequested
 from osl_lite.hw.sdnotify import Notifier
 from osl_lite.hw.sensor_board import BoardSilent
@@ -79,6 +82,9 @@ class RunSummary:
     motors_stopped: bool = False
     final_pose: tuple[float, float, float] | None = None
     log_path: str = ""
+    laser_scans: int = 0  # whole revolutions decoded (0 without --laser)
+    laser_bad_packets: int = 0
+    laser_bad_reasons: dict[str, int] = field(default_factory=dict)
 
 
 def run_robot(opencr_url: str, sensors_url: str, scenario: Scenario, method: str,
@@ -86,7 +92,7 @@ def run_robot(opencr_url: str, sensors_url: str, scenario: Scenario, method: str
               io_params: RobotIoParams | None = None, notifier: Notifier | None = None,
               controller: Controller | None = None,
               vision: Callable[[], VisionSample | None] | None = None,
-              time_limit_s: float | None = None) -> RunSummary:
+              time_limit_s: float | None = None, laser_url: str | None = None) -> RunSummary:
     """One search; always leaves the motors stopped. StartError when a device is wrong."""
     io_params = io_params or RobotIoParams()
     notifier = notifier or Notifier()
@@ -95,11 +101,15 @@ def run_robot(opencr_url: str, sensors_url: str, scenario: Scenario, method: str
     ports = [open_port(opencr_url)]
     try:
         ports.append(open_port(sensors_url, baud=proto.BAUD))
+        laser_port = None
+        if laser_url is not None:
+            laser_port = open_port(laser_url, baud=LASER_BAUD)
+            ports.append(laser_port)
         backend = RobotBackend(
             ports[0], ports[1], start_pose, scenario.arena, scenario.source_xy_m,
             scenario.success_radius_m,
             scenario.time_limit_s if time_limit_s is None else time_limit_s,
-            io_params, notifier, vision)
+            io_params, notifier, vision, laser_port=laser_port)
         controller = controller or Controller(config, method)
         summary = _search(backend, controller, notifier, log_path)
     finally:
@@ -163,7 +173,7 @@ def _start(backend: RobotBackend) -> None:
         backend.start()
     except (DxlTimeout, StatusError, OpenCrMismatch) as exc:
         raise StartError(f"OpenCR: {exc}") from None
-    except (BoardSilent, proto.SchemaMismatchError) as exc:
+    except (BoardSilent, proto.SchemaMismatchError, LaserSilent) as exc:
         raise StartError(str(exc)) from None
 
 
@@ -179,6 +189,11 @@ def _fill_counters(summary: RunSummary, backend: RobotBackend) -> None:
     summary.dxl_transactions = master.transactions
     summary.dxl_timeouts = master.timeouts
     summary.dxl_retries = master.retried
+    if backend.laser is not None:
+        decoder = backend.laser.decoder
+        summary.laser_scans = decoder.scans
+        summary.laser_bad_packets = decoder.bad_packets
+        summary.laser_bad_reasons = dict(decoder.bad_reasons)
     pose = backend.odometry.pose
     summary.final_pose = (round(pose.x_m, 3), round(pose.y_m, 3), round(pose.yaw_rad, 3))
 

@@ -8,6 +8,7 @@ stop and says why, in one line:
 |---------------------|-----------------------------------------------|-------------|
 | signal              | SignalGuard: SIGTERM or SIGINT                | 128 + signal|
 | stale sensor        | RobotBackend.read: no sample for stale_sensor_s | 1         |
+| stale laser         | RobotBackend.read: no revolution for stale_laser_s (--laser) | 1  |
 | outside the arena   | RobotBackend.read: pose estimate past a wall + margin | 1   |
 | exception           | anything else raised in the loop              | 1           |
 
@@ -41,6 +42,10 @@ class SafetyStop(Exception):
 
 class SensorStale(SafetyStop):
     """No fresh sensor-board sample for longer than allowed."""
+
+
+class LaserStale(SafetyStop):
+    """No whole laser revolution for longer than allowed (obstacles would go unseen)."""
 
 
 class OutsideArena(SafetyStop):
