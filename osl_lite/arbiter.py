@@ -115,6 +115,10 @@ def plume_reacquire(flags: Flags) -> bool:
     return flags.plume_reacquire
 
 
+def path_blocked(flags: Flags) -> bool:
+    return flags.path_blocked
+
+
 def always(flags: Flags) -> bool:
     return True
 
@@ -124,6 +128,8 @@ BEHAVIOURS: tuple[Behaviour, ...] = (
     #         id  name              prio  guard           act
     Behaviour(1,  "declare",        50,   at_source,      behaviours.declare,
               "at the source the search is over: stop [001 3.6]"),
+    Behaviour(11, "clear-path",     45,   path_blocked,   behaviours.clear_path,
+              "the experts' path is blocked: turn on the spot, no more [000; README]"),
     Behaviour(2,  "obstacle-avoid", 40,   obstacle_near,  behaviours.obstacle_avoid,
               "no sensed plume is worth a collision [001 3.3, Algorithm 1]"),
     Behaviour(3,  "vision",         30,   plume_visible,  behaviours.vision,
@@ -152,9 +158,9 @@ METHOD_TABLES: tuple[Method, ...] = (
     Method("fusion", (1, 2, 3, 4, 5), "001 figure 2: vision and olfaction fusion"),
     Method("olfaction", (1, 2, 4, 5), "001 section 4.3, figure 7: olfaction-only"),
     Method("vision", (1, 2, 3, 5), "001 section 4.3, figure 7: vision-only"),
-    Method("moth", (1, 2, 6, 8, 9, 10), "000 expert: moth-inspired, Farrell/Li (ref 1.1, 8)",
+    Method("moth", (1, 11, 6, 8, 9, 10), "000 expert: moth-inspired, Farrell/Li (ref 1.1, 8)",
            MothPlanner),
-    Method("bayes", (1, 2, 7, 10), "000 expert: Bayesian map, Pang & Farrell (ref 2)",
+    Method("bayes", (1, 11, 7, 10), "000 expert: Bayesian map, Pang & Farrell (ref 2)",
            BayesPlanner),
 )
 

@@ -15,7 +15,9 @@ The 000 rows (find-plume, track-in, track-out, reacquire, go-to-estimate) drive 
 `motion.trace_cruise_mps` (000's lab, 0.15 m/s) and steer by the `Plan` their method's
 planner (osl_lite/planners/) put into the percept; a heading error beyond
 `motion.trace_turn_in_place_deg` turns on the spot first (speed 0). Without a plan, or
-before the plan has what a row needs, they hold the current heading.
+before the plan has what a row needs, they hold the current heading. The experts' safety
+row is clear-path (turn on the spot while the planner's collision guard says the path
+ahead is blocked), not 001's Algorithm 1, which drives straight along a wall.
 """
 
 from __future__ import annotations
@@ -150,6 +152,18 @@ def track_out(percept: Percept, motion: Motion) -> HeadingIntent:
 def reacquire(percept: Percept, motion: Motion) -> HeadingIntent:
     """Reacquire, reference 1.1 / 8: the current corner of the bow-tie about the LDP."""
     return _towards(percept, motion)
+
+
+def clear_path(percept: Percept, motion: Motion) -> VelocityIntent:
+    """The experts' collision guard (planners/path_guard.py): the path ahead is blocked, so
+    turn on the spot, towards the side with the more clearance, until it is clear."""
+    beams = percept.turn_beams_m
+    # the greater clearance of laser[45], laser[315]; on a tie, of laser[90], laser[270]
+    if beams.slight_left_m != beams.slight_right_m:
+        left = beams.slight_left_m > beams.slight_right_m
+    else:
+        left = beams.left_m >= beams.right_m
+    return VelocityIntent(0.0, motion.avoid_turn_radps if left else -motion.avoid_turn_radps)
 
 
 def go_to_estimate(percept: Percept, motion: Motion) -> HeadingIntent:

@@ -38,7 +38,9 @@ def expected_behaviour(flags: Flags, method: str) -> str:
     experts of 000."""
     if flags.at_source:
         return "declare"
-    if flags.obstacle_near:
+    if method in ("moth", "bayes") and flags.path_blocked:
+        return "clear-path"  # the experts' collision guard (planners/path_guard.py)
+    if method not in ("moth", "bayes") and flags.obstacle_near:
         return "obstacle-avoid"
     if method == "moth":
         if flags.plume_contact:
@@ -64,7 +66,7 @@ EXPERT_METHODS = ("moth", "bayes")
 
 
 def test_every_flag_combination_and_five_methods():
-    assert len(set(ALL_FLAGS)) == 2 ** len(dataclasses.fields(Flags)) == 256
+    assert len(set(ALL_FLAGS)) == 2 ** len(dataclasses.fields(Flags)) == 512
     assert set(METHOD_NAMES) == set(FUSION_METHODS + EXPERT_METHODS)
 
 
@@ -80,10 +82,13 @@ def test_exactly_the_diagrams_behaviour_is_chosen(flags, method):
 
 
 @pytest.mark.parametrize("method", METHOD_NAMES)
-def test_obstacle_avoid_preempts_vision_and_olfaction(method):
+def test_the_safety_row_preempts_every_navigation_row(method):
+    expert = method in EXPERT_METHODS
+    guard_row = "clear-path" if expert else "obstacle-avoid"
     for flags in ALL_FLAGS:
-        if flags.obstacle_near and not flags.at_source:
-            assert select(flags, method).name == "obstacle-avoid"
+        near = flags.path_blocked if expert else flags.obstacle_near
+        if near and not flags.at_source:
+            assert select(flags, method).name == guard_row
 
 
 def test_declare_preempts_everything_and_each_method_has_its_default():
@@ -98,13 +103,16 @@ def test_declare_preempts_everything_and_each_method_has_its_default():
 
 
 def test_the_experts_ignore_the_fusion_flags_and_vice_versa():
-    fusion_flags = Flags(plume_visible=True, odour_detected=True)
-    expert_flags = Flags(plume_contact=True, plume_lost=True, source_estimated=True)
+    fusion_flags = Flags(obstacle_near=True, plume_visible=True, odour_detected=True)
+    expert_flags = Flags(
+        path_blocked=True, plume_contact=True, plume_lost=True, source_estimated=True
+    )
     for method in EXPERT_METHODS:
         assert select(fusion_flags, method).name == "find-plume"
     for method in FUSION_METHODS:
         assert select(expert_flags, method).name == "crosswind"
-    assert select(expert_flags, "moth").name == "track-in"
+    assert select(expert_flags, "moth").name == "clear-path"
+    assert select(dataclasses.replace(expert_flags, path_blocked=False), "moth").name == "track-in"
     assert select(Flags(plume_lost=True, plume_reacquire=True), "moth").name == "track-out"
 
 

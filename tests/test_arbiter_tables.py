@@ -35,6 +35,7 @@ def test_the_shipped_tables_pass():
 def test_the_shipped_table_is_001s_and_000s():
     assert [(row.id, row.name) for row in BEHAVIOURS] == [
         (1, "declare"),
+        (11, "clear-path"),
         (2, "obstacle-avoid"),
         (3, "vision"),
         (4, "olfaction"),
@@ -54,7 +55,7 @@ def test_the_shipped_table_is_001s_and_000s():
     ]
     assert [row.name for row in METHODS["moth"]] == [
         "declare",
-        "obstacle-avoid",
+        "clear-path",
         "track-in",
         "track-out",
         "reacquire",
@@ -62,7 +63,7 @@ def test_the_shipped_table_is_001s_and_000s():
     ]
     assert [row.name for row in METHODS["bayes"]] == [
         "declare",
-        "obstacle-avoid",
+        "clear-path",
         "go-to-estimate",
         "find-plume",
     ]
@@ -79,6 +80,7 @@ def test_the_shipped_table_is_001s_and_000s():
         "crosswind",
     ]
     assert BEHAVIOURS_BY_ID[2].act is behaviours.obstacle_avoid
+    assert BEHAVIOURS_BY_ID[11].act is behaviours.clear_path
     assert all(row.why for row in BEHAVIOURS)
 
 
@@ -86,8 +88,8 @@ BAD_TABLES = [
     ("ids are not unique", replace_row(1, id=1), METHOD_TABLES, ()),
     ("names are not unique", replace_row(1, name="declare"), METHOD_TABLES, ()),
     ("retired behaviour ids reused", BEHAVIOURS, METHOD_TABLES, (3,)),
-    ("decreasing priority", replace_row(2, priority=45), METHOD_TABLES, ()),
-    ("decreasing priority", replace_row(2, priority=40), METHOD_TABLES, ()),
+    ("decreasing priority", replace_row(3, priority=45), METHOD_TABLES, ()),
+    ("decreasing priority", replace_row(3, priority=40), METHOD_TABLES, ()),
     (
         "method names are not unique",
         BEHAVIOURS,
@@ -113,15 +115,15 @@ def test_a_broken_table_is_refused(message, rows, methods, retired):
 def test_a_new_method_joins_through_the_same_tables():
     """Room to grow: a new row with a fresh id and a new method naming it pass the checks."""
     planner = Behaviour(
-        11,
+        12,
         "infotaxis-step",
         25,
         lambda flags: flags.odour_detected,
         behaviours.olfaction,
         "a later planner row",
     )
-    rows = BEHAVIOURS[:3] + (planner,) + BEHAVIOURS[3:]
-    check_tables(rows, METHOD_TABLES + (Method("infotaxis", (1, 2, 11, 5), "later"),), RETIRED_IDS)
+    rows = BEHAVIOURS[:4] + (planner,) + BEHAVIOURS[4:]
+    check_tables(rows, METHOD_TABLES + (Method("infotaxis", (1, 2, 12, 5), "later"),), RETIRED_IDS)
 
 
 def test_describe_method_lists_the_rows_in_priority_order():

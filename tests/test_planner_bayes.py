@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from osl_lite.config import ControllerConfig
+from osl_lite.config import ControllerConfig, Moth
 from osl_lite.perception.lidar import NO_RETURNS
 from osl_lite.perception.percept import Flags, Percept
 from osl_lite.planners.bayes import BayesPlanner
@@ -23,7 +23,10 @@ from osl_lite.wind_convention import reading_from_downwind
 RATE_HZ = 10
 PHI_RAD = -0.5 * math.pi
 POSE = Pose(-1.0, 3.0, 0.5 * math.pi)
-CONFIG = ControllerConfig()
+# The timelines drive the state machine by the percept's odour_hit (the level detector's
+# output); the bout detector that makes the experts' events is tested on readings in
+# test_planner_expert_senses.py.
+CONFIG = ControllerConfig(moth=Moth(bout_events=False))
 
 
 class Timeline:

@@ -21,7 +21,10 @@ from osl_lite.wind_convention import reading_from_downwind
 RATE_HZ = 10
 PHI_RAD = -0.5 * math.pi  # the air moves to -y
 START = Pose(-1.0, 3.0, 0.5 * math.pi)
-CONFIG = ControllerConfig()
+# The timelines drive the state machine by the percept's odour_hit (the level detector's
+# output); the bout detector that makes the experts' events is tested on readings in
+# test_planner_expert_senses.py.
+CONFIG = ControllerConfig(moth=Moth(bout_events=False))
 MOTH = CONFIG.moth
 
 
@@ -204,7 +207,8 @@ def test_reset_returns_to_find():
 
 
 def test_no_bowtie_patterns_goes_straight_from_cast_to_find():
-    config = dataclasses.replace(CONFIG, moth=Moth(bowtie_patterns=0, cast_legs=1))
+    config = dataclasses.replace(
+        CONFIG, moth=Moth(bowtie_patterns=0, cast_legs=1, bout_events=False))
     line = Timeline(config)
     line.step(hit=True)
     line.run(config.moth.lost_plume_s + 0.2)

@@ -25,7 +25,9 @@ from osl_lite.planners.source_grid import (
 )
 
 AREA = SearchArea()  # 000's 4 x 9 m arena
-DEFAULT_SPEC = GridSpec.from_config(Bayes(), AREA)  # 0.1 m cells, 30 s window
+DEFAULT_SPEC = GridSpec.from_config(Bayes(), AREA)  # 0.1 m cells, 30 s window, A 0.25 m^2
+# The map's first model: the area factor A of alpha = A N(...) equal to the cell area h^2.
+CELL_AREA_SPEC = dataclasses.replace(DEFAULT_SPEC, area_m2=0.0)
 # Extreme: 0.25 m cells and the smallest diffusivity, so z_ia saturates at z_max for the
 # youngest ages (c_a > 1) and the window's sum of log(1 - z) is as negative as it gets.
 EXTREME_SPEC = GridSpec.from_config(Bayes(cell_m=0.25, diffusivity_m2ps=1e-4), AREA)
@@ -62,9 +64,10 @@ def random_run(seed: int, updates: int = 200):
 
 
 # ------------------------------------------------------------------ fixed vs float64
+@pytest.mark.parametrize("spec", [DEFAULT_SPEC, CELL_AREA_SPEC], ids=["default", "cell-area"])
 @pytest.mark.parametrize("seed", range(6))
-def test_fixed_point_matches_the_float64_reference_within_the_stated_bound(seed):
-    fixed, ref = both(DEFAULT_SPEC)
+def test_fixed_point_matches_the_float64_reference_within_the_stated_bound(seed, spec):
+    fixed, ref = both(spec)
     worst = 0.0
     peak = 0.0
     for ux, uy, x, y, hit in random_run(seed):
@@ -73,7 +76,7 @@ def test_fixed_point_matches_the_float64_reference_within_the_stated_bound(seed)
         peak = max(peak, float(ref.posterior().max()))
     assert worst <= POSTERIOR_ERROR_BOUND, worst
     # the comparison is not vacuous: the map has moved far from uniform (1/N = 2.8e-4)
-    assert peak > 100 * POSTERIOR_ERROR_BOUND
+    assert peak > 100.0 / DEFAULT_SPEC.cells
 
 
 @pytest.mark.parametrize("hit", [True, False])
@@ -85,14 +88,16 @@ def test_all_detect_and_all_miss_sequences_match_the_reference(hit):
 
 
 def test_a_hit_and_a_miss_differ_by_far_more_than_the_bound():
-    """The bound separates real differences: one update's hit or miss changes the
-    reference posterior by much more than it (so a swapped likelihood would fail)."""
+    """The bound separates real differences: three updates' hits or misses change the
+    reference posterior by much more than it (so a swapped likelihood would fail). (One
+    update spreads a hit over the whole banana of A = 0.25 m^2: 4.6e-3, three 2.3e-2.)"""
     grids = {}
     for hit in (True, False):
         ref = FloatSourceGrid(DEFAULT_SPEC)
         for _ in range(10):
             ref.push_wind(0.0, 0.3)
-        ref.update(-0.5, 3.0, hit)
+        for _ in range(3):
+            ref.update(-0.5, 3.0, hit)
         grids[hit] = ref.posterior()
     assert np.max(np.abs(grids[True] - grids[False])) > 5 * POSTERIOR_ERROR_BOUND
 
@@ -147,13 +152,14 @@ def test_log_format_leaves_room_for_the_worst_sum():
     chosen Q, and Q is the finest that does (or the cap Q26)."""
     for spec in (DEFAULT_SPEC, EXTREME_SPEC):
         q = log_format(spec)
-        c_0 = spec.efficiency * spec.cell_m**2 / (2.0 * math.pi * spec.sigma2_m2ps * spec.period_s)
+        c_0 = (spec.efficiency * spec.release_area_m2
+               / (2.0 * math.pi * spec.sigma2_m2ps * spec.period_s))
         z_top = min(c_0, 1.0 - 2.0**-10)
         worst_nats = spec.floor_nats + max(spec.floor_nats, spec.window * -math.log1p(-z_top))
         assert worst_nats * (1 << q) < 2**31
         assert q == 26 or (worst_nats + 1.0) * (1 << (q + 1)) >= 2**31
     assert log_format(EXTREME_SPEC) < log_format(DEFAULT_SPEC)
-    assert log_format(DEFAULT_SPEC) == 25  # the module docstring's Q25
+    assert log_format(DEFAULT_SPEC) == 24  # the module docstring's Q24
     with pytest.raises(ValueError, match="overflows"):
         log_format(dataclasses.replace(EXTREME_SPEC, window=100_000))
 

@@ -23,6 +23,8 @@ have no planner), and a `Plan` with the geometry their rows steer by:
 | plume_lost       | moth: contact lost, cast legs around the LDP remain (track-out)  |
 | plume_reacquire  | moth: cast legs done, bow-tie patterns remain (reacquire)        |
 | source_estimated | bayes: a hit was seen and max P >= confident_factor / N          |
+| path_blocked     | moth, bayes: the robot's own path ahead meets a laser return     |
+|                  | (planners/path_guard.py; their clear-path row)                   |
 
 While the front stays blocked, `turn_beams_m` keeps the five beams of the scan on which
 it became blocked (with `obstacle.latch_turn`), so that Algorithm 1 turns one way until
@@ -61,6 +63,7 @@ class Flags:
     plume_lost: bool = False
     plume_reacquire: bool = False
     source_estimated: bool = False
+    path_blocked: bool = False
 
 
 @dataclass(frozen=True, slots=True)

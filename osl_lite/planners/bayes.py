@@ -8,8 +8,14 @@ with d_k = 1 when the detector fired at least once in the period. Then:
     waypoint         = centre of the most probable cell, re-targeted every update
 
 Before the first hit, or while the map is not confident, find-plume sweeps across the
-flow (sweep.py), as reference 2.4 proposes. The map is the fixed-point grid of
-source_grid.py; `grid_class` can name the float64 reference instead (tests, bench).
+flow (sweep.py), as reference 2.4 proposes. The hit is the experts' detection event (a
+rising bout, expert_senses.py; "a filament at the sensor" in the model's terms, where the
+MQ-3's slowly recovering level would report a hit in every period for half a minute after
+one puff), path_blocked is the collision guard (path_guard.py), and the waypoint is
+clipped to the search area less its margin, as moth's are (the robot's disc cannot reach a
+cell within its radius of a wall, and the guard would turn it away before). The map is the
+fixed-point grid of source_grid.py; `grid_class` can name the float64 reference instead
+(tests, bench).
 """
 
 from __future__ import annotations
@@ -18,7 +24,9 @@ import dataclasses
 
 from osl_lite.config import ControllerConfig
 from osl_lite.perception.percept import Percept, Plan
+from osl_lite.planners.expert_senses import ExpertSenses
 from osl_lite.planners.ground_wind import GroundWind
+from osl_lite.planners.moth import clip_to_area
 from osl_lite.planners.source_grid import FixedSourceGrid, FloatSourceGrid, GridSpec
 from osl_lite.planners.sweep import Sweep
 from osl_lite.types import SensorFrame
@@ -32,12 +40,15 @@ class BayesPlanner:
                  ) -> None:
         self._period_s = config.bayes.period_s
         self._confident = config.bayes.confident_factor
+        self._area = config.area
         self.grid = grid_class(GridSpec.from_config(config.bayes, config.area))
         self._wind = GroundWind()
         self._sweep = Sweep(config.area, config.moth.sweep_upwind_deg)
+        self._senses = ExpertSenses(config)
         self.reset()
 
     def reset(self) -> None:
+        self._senses.reset()
         self.grid.reset()
         self._wind.reset()
         self._sweep.reset()
@@ -50,6 +61,7 @@ class BayesPlanner:
         self._waypoint: tuple[float, float] | None = None
 
     def update(self, frame: SensorFrame, percept: Percept) -> Percept:
+        percept = self._senses.update(frame, percept)
         self._wind.update(frame)
         if self._wind.fresh and self._wind.velocity_mps is not None:
             self._sum_ux += self._wind.velocity_mps[0]
@@ -75,7 +87,7 @@ class BayesPlanner:
             # go when max P >= factor / N (reference 2.4)
             self._estimated = self.ever_hit and (
                 self.grid.max_probability() * self.grid.spec.cells >= self._confident)
-            self._waypoint = self.grid.argmax_xy()
+            self._waypoint = clip_to_area(*self.grid.argmax_xy(), self._area)
         phi = self._wind.downwind_rad
         sweep = None
         if not self._estimated and phi is not None:

@@ -19,6 +19,16 @@ or a wall may keep it away). Waypoints are clipped to the search area less its m
 The "declare" row is the ground-truth radius, as 000 scores a run (reference 1.1).
 
 phi is the air's downwind angle (ground_wind.py), not the anemometer's relative one.
+
+d_k is a detection EVENT (reference 1.1): the rising-bout detector of perception/bout.py,
+through expert_senses.py, not the level detector's hit. The MQ-3 recovers over tens of
+seconds, so its level stays above threshold across most of the downwind region and a
+level "hit" would hold CONTACT there for the whole search: no cast ever follows, and the
+robot surges up whatever line it started on. A bout is a filament arriving now; with
+bouts the lost-plume time lambda (one plume width at the surge speed) runs out off the
+plume and the casting of track-out brings the robot back across it. expert_senses.py
+also sets path_blocked from the collision guard (path_guard.py), which the moth table
+answers with the clear-path row.
 """
 
 from __future__ import annotations
@@ -29,6 +39,7 @@ from enum import Enum
 
 from osl_lite.config import ControllerConfig, SearchArea
 from osl_lite.perception.percept import Percept, Plan
+from osl_lite.planners.expert_senses import ExpertSenses
 from osl_lite.planners.ground_wind import GroundWind
 from osl_lite.planners.sweep import Sweep
 from osl_lite.types import SensorFrame
@@ -91,11 +102,13 @@ class MothPlanner:
         self._speed_mps = max(config.motion.trace_cruise_mps, 1e-3)
         self._wind = GroundWind()
         self._sweep = Sweep(config.area, config.moth.sweep_upwind_deg)
+        self._senses = ExpertSenses(config)
         self.reset()
 
     def reset(self) -> None:
         self._wind.reset()
         self._sweep.reset()
+        self._senses.reset()
         self.mode = Mode.FIND
         self._t_last_s = -math.inf
         self._ldp: tuple[float, float] = (0.0, 0.0)
@@ -132,6 +145,7 @@ class MothPlanner:
             self.mode, self._waypoints = Mode.FIND, ()
 
     def update(self, frame: SensorFrame, percept: Percept) -> Percept:
+        percept = self._senses.update(frame, percept)
         self._wind.update(frame)
         phi = self._wind.downwind_rad
         t_s, pose = percept.t_s, percept.pose

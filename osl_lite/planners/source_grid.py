@@ -1,7 +1,7 @@
 """The Bayesian source-likelihood map of Pang & Farrell 2006, on a fixed-point grid.
 
 Model (reference/algorithms.md section 2; MAPIRlab's ParticleFilter.cpp form). The search
-area is split into N = nx x ny square cells of side h, centres x_i, area A = h^2. The wind
+area is split into N = nx x ny square cells of side h, centres x_i. The wind
 u_m [m/s] (the air's, ground_wind.py) is kept at period dt_w over a window of M samples.
 At update k the robot is at p_k and reports d_k (a hit during the last period or not).
 A filament sensed now that left the source a = 0 .. M-1 periods ago was at
@@ -12,6 +12,16 @@ and the probability that one released from cell i reaches the sensor is
 
     alpha_ia = A N(x_i; xhat_a, var_a I) = A / (2 pi var_a) g_x(a, ix) g_y(a, iy)
     g_x(a, ix) = exp(-(x_ix - xhat_a,x)^2 / (2 var_a))          (g_y likewise)
+
+The area factor A (bayes.release_area_m2) is 0.25 m^2: the same lab's implementation
+(reference 8, Wang-Pang-Li 2021) writes alpha = Lx Ly N(...) with its indoor cells of
+0.5 x 0.5 m. A is kept apart from our 0.1 m cells so that the likelihood of a source at a
+point does not depend on how finely the map is drawn. With A = h^2 = 0.01 m^2 (MAPIRlab's
+Sp; c_0 = 0.036) a source predicts a hit in at most ~15 % of the updates, and only one
+within a period's travel of the robot does; the simulated MQ-3 gives bouts at 0.1-0.5 per
+second over most of the downwind region (a parked robot, trace-unseen-b-v1), so in the
+slow air off the jet the map put the source beside the robot and the robot circled there
+(README, "The experts of 000"). A = 0 in the config selects A = h^2.
 
 The likelihoods (the 1 - product form, as MAPIRlab; section 8 notes some restatements
 average instead):
@@ -38,8 +48,8 @@ Two implementations, one API:
 - FixedSourceGrid: the grid state and every per-cell operation in integers.
 
 Fixed-point format (FixedSourceGrid). The log format Q(q) is fixed per grid at
-construction by `log_format`: the finest q <= 26 that no sum can overflow (Q25 for the
-default grid, F = 20 nats):
+construction by `log_format`: the finest q <= 26 that no sum can overflow (Q24 for the
+default grid, F = 20 nats; Q25 with A = h^2):
 
 | quantity | dtype | format | range |
 |---|---|---|---|
@@ -79,9 +89,11 @@ Gaussian product becomes an integer sum, and the table turns u into log(1 - z) d
 Error bound (tests/test_source_grid.py, seeded random winds, positions and hit sequences,
 200 updates each, on the default grid): the maximum absolute difference of the normalised
 posteriors, max_i |P_fixed,i - P_float,i| after every update, stays below
-POSTERIOR_ERROR_BOUND = 5e-4. It is measured, not derived: over 30 such sequences the
-largest difference was 2.2e-4 (posterior peaks of 0.1-0.6), and the bound leaves a margin
-of about 2x. Before the window fills, the ages not yet seen have c_a = 0.
+POSTERIOR_ERROR_BOUND = 1.5e-3. It is measured, not derived: over 30 such sequences the
+largest difference was 6.8e-4 (posterior peaks of 0.05-0.9), and the bound leaves a margin
+of about 2x. (With A = h^2 it was 2.2e-4 and the bound 5e-4: with A = 0.25 m^2 the young
+ages reach z = 0.9, where log(1 - z) moves 9x faster with u than at small z, so the Q11
+rounding of u weighs more.) Before the window fills, the ages not yet seen have c_a = 0.
 """
 
 from __future__ import annotations
@@ -100,7 +112,7 @@ U_CLIP_NATS = 32.0  # z below e^-32 = 1.3e-14 counts as 0 [nats]
 U_MAX = int(U_CLIP_NATS) << Q_IDX  # the table's last index
 Z_MAX = 1.0 - 2.0**-10  # z saturates here, in both implementations
 FINE_BELOW_NATS_LOG2 = -4  # the hit table's fine part covers -S < 2^-4 nat
-POSTERIOR_ERROR_BOUND = 5e-4  # max |P_fixed - P_float| over the tested sequences [-]
+POSTERIOR_ERROR_BOUND = 1.5e-3  # max |P_fixed - P_float| over the tested sequences [-]
 
 
 def log_format(spec: GridSpec) -> int:
@@ -108,7 +120,7 @@ def log_format(spec: GridSpec) -> int:
     sum l + log L = -(F + max(F, M (-log(1 - z_top)))) 2^q stays above -2^31 (l >= -F; a
     hit's log L >= -F, a miss's S >= M log(1 - z_top)), z_top = min(c_0, z_max) the largest
     z any cell can reach (g <= 1). ValueError if even Q21 would overflow."""
-    z_top = min(spec.efficiency * spec.cell_m**2 / (2.0 * math.pi * spec.sigma2_m2ps
+    z_top = min(spec.efficiency * spec.release_area_m2 / (2.0 * math.pi * spec.sigma2_m2ps
                                                      * spec.period_s), Z_MAX)
     worst_nats = spec.floor_nats + max(spec.floor_nats, spec.window * -math.log1p(-z_top)) + 1.0
     q = min(Q_LOG_MAX, math.floor(math.log2((2**31 - 1) / worst_nats)))
@@ -153,6 +165,11 @@ class GridSpec:
     efficiency: float  # mu
     floor_nats: float  # F
     false_hit: float  # p_f
+    area_m2: float = 0.0  # A in alpha = A N(...); 0 = the cell's own area h^2
+
+    @property
+    def release_area_m2(self) -> float:
+        return self.area_m2 if self.area_m2 > 0.0 else self.cell_m**2
 
     @property
     def cells(self) -> int:
@@ -167,7 +184,7 @@ class GridSpec:
         return cls(area.x_min_m, area.y_min_m, nx, ny, cell_m,
                    max(1, round(bayes.window_s / bayes.period_s)), bayes.period_s,
                    2.0 * bayes.diffusivity_m2ps, bayes.efficiency, bayes.floor_nats,
-                   bayes.false_hit)
+                   bayes.false_hit, bayes.release_area_m2)
 
 
 class _WindWindow:
@@ -216,7 +233,7 @@ class _GridBase:
         # var_a = sigma^2 (a + 1) dt_w
         self._var = spec.sigma2_m2ps * (ages + 1.0) * spec.period_s
         # c_a = mu A / (2 pi var_a)
-        self._c = spec.efficiency * spec.cell_m**2 / (2.0 * math.pi * self._var)
+        self._c = spec.efficiency * spec.release_area_m2 / (2.0 * math.pi * self._var)
         self._gx = np.zeros((m, spec.nx))
         self._gy = np.zeros((m, spec.ny))
         self._valid = np.zeros(m)  # 1 for ages with a wind sample, else 0

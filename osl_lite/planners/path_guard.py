@@ -1,0 +1,59 @@
+"""The 000 experts' collision guard: is the robot's own path ahead blocked?
+
+000's robot had no laser and no obstacle behaviour: its arena held only the source and a
+fan, and its experts steer by the plume alone. Our robot keeps a safety row, but one that
+only prevents collisions, so that it never takes over the search (001's Algorithm 1 row,
+guarded by side beams, drives straight along any wall closer than ~0.5 m: README, "The
+experts of 000"). The row runs when moving forward for the next `ahead` metres would
+bring the robot's disc onto a laser return:
+
+    p_j = (rho_j cos a_j + x_l, rho_j sin a_j)        return j in the body frame [m]
+    blocked = any_j  p_jx > 0  and  dist(p_j, segment (0,0)-(ahead,0)) < r
+
+with r the robot radius (a point closer than r to the segment lies on the disc's swept
+path), x_l the laser's offset behind the centre, and ahead = v (T_scan + T_step) + c: the
+distance driven before the next scan can stop it, plus a clearance. Turning on the spot
+sweeps nothing (a disc), so the row turns and the planner's row takes over again once
+the path is clear. The flag is held between scans (the laser runs at 5 Hz).
+
+| value | source |
+|---|---|
+| r = 0.22 m | [TB3] OpenCR waffle robot radius (sim/robot.py uses the same) |
+| x_l = -0.064 m | [V] base_scan in the Waffle Pi URDF |
+| ahead = 0.15 m | [G] 0.15 m/s x (0.2 s scan + 0.1 s step) = 0.045 m, plus 0.1 m |
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from osl_lite.types import LaserScan
+
+
+class PathGuard:
+    def __init__(self, radius_m: float, ahead_m: float, laser_offset_x_m: float) -> None:
+        self._radius_m = radius_m
+        self._ahead_m = ahead_m
+        self._offset_m = laser_offset_x_m
+        self.reset()
+
+    def reset(self) -> None:
+        self.blocked = False
+
+    def update(self, scan: LaserScan | None) -> bool:
+        """Re-evaluate on a new scan; hold the last answer otherwise."""
+        if scan is None:
+            return self.blocked
+        rho = scan.ranges_m
+        angles = scan.angle_min_rad + np.arange(len(rho)) * scan.angle_increment_rad
+        valid = (rho >= scan.range_min_m) & (rho <= scan.range_max_m)
+        rho, angles = rho[valid], angles[valid]
+        # p_j = (rho cos a + x_l, rho sin a)
+        px = rho * np.cos(angles) + self._offset_m
+        py = rho * np.sin(angles)
+        ahead = px > 0.0
+        px, py = px[ahead], py[ahead]
+        # distance to the segment (0,0)-(ahead,0): clamp px onto [0, ahead]
+        dx = px - np.clip(px, 0.0, self._ahead_m)
+        self.blocked = bool(np.any(dx * dx + py * py < self._radius_m * self._radius_m))
+        return self.blocked

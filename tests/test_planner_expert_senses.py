@@ -1,0 +1,168 @@
+"""What the 000 experts read: the rising-bout detector, the collision guard, the clear-path
+row, and both wired into the moth and bayes controllers (planners/expert_senses.py)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from osl_lite import behaviours
+from osl_lite.config import ControllerConfig, Moth, Motion
+from osl_lite.controller import Controller
+from osl_lite.perception.bout import BoutDetector, slope_noise_cps
+from osl_lite.perception.lidar import NO_RETURNS, Beams
+from osl_lite.perception.percept import Flags, Percept
+from osl_lite.planners.path_guard import PathGuard
+from osl_lite.types import LaserScan, Pose, SensorFrame
+
+PERIOD_S = 0.1
+MOTH = Moth()
+G_TH = MOTH.bout_kappa * slope_noise_cps(MOTH.bout_noise_adc, MOTH.bout_window_s, PERIOD_S)
+
+
+def feed(detector: BoutDetector, readings) -> list[bool]:
+    return [detector.update(k * PERIOD_S, c) for k, c in enumerate(readings)]
+
+
+# ------------------------------------------------------------------ bout detector
+def test_slope_noise_of_six_samples_at_ten_hertz():
+    # sigma_slope = sigma_n / sqrt(sum (t - tbar)^2), sum = 0.175 s^2 for t = 0 .. 0.5 s
+    assert slope_noise_cps(2.0, 0.5, 0.1) == pytest.approx(2.0 / math.sqrt(0.175))
+    assert G_TH == pytest.approx(3.0 * 4.781, rel=1e-3)
+
+
+def test_slope_is_the_least_squares_line_of_the_last_half_second():
+    rng = np.random.default_rng(0)
+    readings = np.round(100 + 20 * rng.standard_normal(40))
+    detector = BoutDetector(0.5, G_TH)
+    for k, c in enumerate(readings):
+        detector.update(k * PERIOD_S, c)
+        if k >= 5:
+            t = np.arange(k - 5, k + 1) * PERIOD_S
+            assert detector.slope_cps == pytest.approx(np.polyfit(t, readings[k - 5:k + 1], 1)[0])
+
+
+def test_a_rise_is_a_bout_and_a_decay_or_a_plateau_is_not():
+    detector = BoutDetector(0.5, G_TH)
+    # plateau 2 s, rise at 30 counts/s for 2 s, MOX-like decay (tau 15 s) from 160
+    plateau = [100.0] * 20
+    rise = [100.0 + 3.0 * (k + 1) for k in range(20)]
+    decay = [160.0 * math.exp(-0.1 * (k + 1) / 15.0) for k in range(50)]
+    hits = feed(detector, plateau + rise + decay)
+    assert not any(hits[:20])
+    assert all(hits[26:40])  # the window holds only rising samples
+    assert not any(hits[45:])  # the window holds only decaying samples
+
+
+def test_the_first_window_never_detects_and_reset_forgets():
+    detector = BoutDetector(0.5, G_TH)
+    steep = [100.0 + 50.0 * k for k in range(10)]
+    hits = feed(detector, steep)
+    assert not any(hits[:5]) and all(hits[5:])
+    detector.reset()
+    assert detector.update(0.0, 600.0) is False
+
+
+def test_read_noise_alone_rarely_makes_a_bout():
+    rng = np.random.default_rng(1)
+    readings = np.round(17 + 2.0 * rng.standard_normal(6000))  # 10 min of clean air
+    hits = np.array(feed(BoutDetector(0.5, G_TH), readings))
+    onsets = int(np.sum(hits[1:] & ~hits[:-1]))
+    # 3 sigma one-sided: about 0.1 % of the samples, far below the plume's 0.2-0.5 /s
+    assert onsets / 600.0 < 0.02
+
+
+# ------------------------------------------------------------------ collision guard
+def wall_scan(distance_m: float, bearing_deg: float) -> LaserScan:
+    """A straight wall `distance_m` from the laser whose normal points at `bearing_deg`."""
+    angles = np.radians(np.arange(360.0))
+    cos_incidence = np.cos(angles - math.radians(bearing_deg))
+    with np.errstate(divide="ignore"):
+        ranges = np.where(cos_incidence > 1e-6, distance_m / cos_incidence, np.nan)
+    ranges = np.where(ranges <= 8.0, ranges, np.nan)
+    return LaserScan(ranges, 0.0, math.radians(1.0), 0.16, 8.0)
+
+
+def guard() -> PathGuard:
+    return PathGuard(MOTH.guard_radius_m, MOTH.guard_ahead_m, MOTH.guard_laser_x_m)
+
+
+@pytest.mark.parametrize(
+    ("distance_m", "bearing_deg", "blocked"),
+    [
+        (0.40, 0.0, True),  # wall ahead: the disc would reach it within 0.15 m
+        (0.50, 0.0, False),  # 0.50 - 0.064 - 0.22 = 0.216 m to go: more than `ahead`
+        (0.30, 90.0, False),  # wall beside, parallel: driving on never touches it
+        (0.27, 70.0, True),  # 20 deg into a wall 0.25 m from the centre: 0.20 m after 0.15 m
+        (0.30, 70.0, False),  # the same from 0.28 m: 0.227 m after 0.15 m, clear
+        (0.30, 180.0, False),  # wall behind
+    ],
+)
+def test_the_guard_sees_only_the_robots_own_path(distance_m, bearing_deg, blocked):
+    assert guard().update(wall_scan(distance_m, bearing_deg)) is blocked
+
+
+def test_the_guard_holds_between_scans_and_resets():
+    g = guard()
+    assert g.update(wall_scan(0.3, 0.0)) is True
+    assert g.update(None) is True
+    assert g.update(wall_scan(3.0, 0.0)) is False
+    g.update(wall_scan(0.3, 0.0))
+    g.reset()
+    assert g.update(None) is False
+
+
+def percept_with(turn_beams: Beams) -> Percept:
+    return Percept(0.0, Pose(0.0, 0.0, 0.0), Flags(path_blocked=True), None, 0.0, 0, 0.0,
+                   False, NO_RETURNS, None, math.inf, 0.75, turn_beams)
+
+
+@pytest.mark.parametrize(
+    ("beams", "sign"),
+    [
+        (Beams(0.3, 1.0, 0.5, 1.0, 1.0), 1.0),  # more room at 45 deg: turn left
+        (Beams(0.3, 0.5, 1.0, 1.0, 1.0), -1.0),
+        (Beams(0.3, 0.5, 0.5, 0.4, 2.0), -1.0),  # a tie at 45 deg: the sides decide
+    ],
+)
+def test_clear_path_turns_on_the_spot_towards_the_clearance(beams, sign):
+    motion = Motion()
+    intent = behaviours.clear_path(percept_with(beams), motion)
+    assert intent.linear_mps == 0.0
+    assert intent.angular_radps == sign * motion.avoid_turn_radps
+
+
+# ------------------------------------------------------------------ wired into the experts
+@pytest.mark.parametrize("method", ["moth", "bayes"])
+def test_the_experts_turn_at_a_wall_and_ignore_one_beside_them(method):
+    controller = Controller(ControllerConfig(), method)
+    pose = Pose(0.0, 0.0, 0.0)
+    ahead = controller.step(SensorFrame(0.0, pose, 20, laser=wall_scan(0.35, 0.0)))
+    assert ahead.percept.flags.path_blocked
+    assert ahead.behaviour_name == "clear-path"
+    assert ahead.command.linear_mps == 0.0 and ahead.command.angular_radps != 0.0
+    beside = controller.step(SensorFrame(0.1, pose, 20, laser=wall_scan(0.4, 90.0)))
+    assert not beside.percept.flags.path_blocked
+    assert beside.percept.flags.obstacle_near  # 001's side beam fires (< 0.5 m); unread here
+    assert beside.behaviour_name == "find-plume"
+
+
+@pytest.mark.parametrize("method", ["moth", "bayes"])
+def test_the_experts_events_are_bouts_not_the_level(method):
+    """A reading far above clean air that only decays is no event; a rise is."""
+    controller = Controller(ControllerConfig(), method)
+    pose = Pose(0.0, 0.0, 0.0)
+    k = 0
+
+    def step(adc: float):
+        nonlocal k
+        decision = controller.step(SensorFrame(k * PERIOD_S, pose, int(round(adc))))
+        k += 1
+        return decision.percept.odour_hit
+
+    decaying = [step(400.0 * math.exp(-0.1 * i / 15.0)) for i in range(30)]
+    assert not any(decaying)
+    rising = [step(380.0 + 5.0 * i) for i in range(1, 11)]
+    assert any(rising)
