@@ -66,6 +66,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="random seed of the emulated physics")
     p.add_argument("--corrupt-every", type=int, default=0, metavar="N",
                    help="send every Nth sample frame with a bit flipped (0 = never)")
+    p.add_argument("--windsonic", action="store_true",
+                   help="also a WindSonic wired to the Pi, on a fourth pty (Gill polar lines)")
 
     p = sub.add_parser("run", help="one search on the robot over serial")
     _add_robot_common(p)
@@ -73,6 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sensors", required=True, help="sensor-board serial port, e.g. /dev/ttyUSB0")
     p.add_argument("--laser", metavar="PATH",
                    help="LDS-02 laser serial port, e.g. /dev/ttyUSB1 (default: no laser)")
+    p.add_argument("--windsonic", metavar="PATH",
+                   help="WindSonic wired to the Pi, e.g. /dev/ttyUSB2; its wind replaces the "
+                        "board's (default: the board's; port settings in [robot.windsonic])")
     p.add_argument("--camera", default="none", help="'none' (no vision) or a camera index")
     p.add_argument("--method", default="fusion", help="method (see `osl-lite methods`)")
     p.add_argument("--out", type=Path, default=Path("runs/robot"),
@@ -275,7 +280,7 @@ def cmd_emulate(args: argparse.Namespace) -> int:
     if args.corrupt_every < 0:
         raise UsageError(f"--corrupt-every must be 0 or positive, got {args.corrupt_every}")
     emulator = RobotEmulator(scenario, seed=args.seed, start_pose=start_pose,
-                             corrupt_every=args.corrupt_every)
+                             corrupt_every=args.corrupt_every, windsonic=args.windsonic)
     stop = threading.Event()
 
     def on_signal(signum: int, _frame: object) -> None:
@@ -288,6 +293,8 @@ def cmd_emulate(args: argparse.Namespace) -> int:
         print(f"opencr: {opencr_path}", flush=True)
         print(f"sensors: {sensors_path}", flush=True)
         print(f"laser: {emulator.laser_path}", flush=True)
+        if args.windsonic:
+            print(f"windsonic: {emulator.windsonic_path}", flush=True)
         print(f"emulating {scenario.id} seed {args.seed} from ({start_pose.x_m}, {start_pose.y_m}, "
               f"{start_pose.yaw_rad}) until SIGINT or SIGTERM", flush=True)
         emulator.serve(stop)
@@ -313,7 +320,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = controller_config_for(scenario, controller_part)
     try:
         summary = run_robot(args.opencr, args.sensors, scenario, args.method, config,
-                            start_pose, args.out, io_params, laser_url=args.laser)
+                            start_pose, args.out, io_params, laser_url=args.laser,
+                            windsonic_url=args.windsonic)
     except (PortError, StartError) as exc:
         print(f"osl-lite: error: {exc}", file=sys.stderr)
         return 1

@@ -42,12 +42,14 @@ def running_emulator(start_pose: Pose = NEAR_SOURCE, **options) -> Iterator[Robo
 
 def search(emulator: RobotEmulator, out_dir: Path, time_limit_s: float = 25.0,
            controller: Controller | None = None, start_pose: Pose = NEAR_SOURCE,
-           laser: bool = False, **kwargs) -> RunSummary:
-    """One run_robot search through the emulator's ptys (its laser's too with laser=True)."""
+           laser: bool = False, windsonic: bool = False, **kwargs) -> RunSummary:
+    """One run_robot search through the emulator's ptys (its laser's too with laser=True,
+    its WindSonic's with windsonic=True)."""
     opencr_path, sensors_path = emulator.paths
     return run_robot(opencr_path, sensors_path, SCENARIO, "fusion", CONFIG, start_pose,
                      out_dir, controller=controller, time_limit_s=time_limit_s,
-                     laser_url=emulator.laser_path if laser else None, **kwargs)
+                     laser_url=emulator.laser_path if laser else None,
+                     windsonic_url=emulator.windsonic_path if windsonic else None, **kwargs)
 
 
 class HookedController(Controller):

@@ -1,10 +1,11 @@
-"""A Turtlebot3 on pseudo-terminals: the emulated OpenCR, sensor board and LDS-02, simulator
-physics.
+"""A Turtlebot3 on pseudo-terminals: the emulated OpenCR, sensor board, LDS-02 and
+(optionally) a WindSonic wired to the Pi, simulator physics.
 
 `osl-lite emulate` runs one of these; tests and the serial benchmark run it in a thread.
-Three pty pairs (os.openpty): the host code opens the slave ends (printed device paths)
-exactly as it opens /dev/ttyACM0, the board's port and the laser's port on the robot.
-`paths` is (opencr, sensors), `laser_path` the third (None with laser=False).
+Three pty pairs (os.openpty), four with windsonic=True: the host code opens the slave
+ends (printed device paths) exactly as it opens /dev/ttyACM0, the board's port, the
+laser's port and the WindSonic's on the robot. `paths` is (opencr, sensors), `laser_path`
+the third (None with laser=False), `windsonic_path` the last (None without windsonic).
 
 - OpenCR end: every byte that arrives goes to `OpenCrSlave` (opencr_slave.py), which
   answers PING, READ and WRITE at ID 200 from its control table at once. The motors
@@ -20,6 +21,11 @@ exactly as it opens /dev/ttyACM0, the board's port and the laser's port on the r
   period of rotation (2300 points/s, 360 x the simulator's laser rate in deg/s) read from
   the simulator's latest scan (lds02.Lds02Streamer), so a host that has the Sample also
   has the packets of that period.
+- WindSonic end (windsonic=True, a fourth pty at `windsonic_path`): after each physics
+  step, before the Sample, a Gill polar continuous line (windsonic.format_windsonic) when
+  the simulator's anemometer had a new output, so at its output rate (4 Hz by default).
+  With board_wind=False the board's samples carry no wind (marked stale), as a board
+  with no WindSonic on it would send.
 
 The simulator is set up to never end an episode: the success radius is 0, collisions
 only block the move, the time limit is far away. Whether the robot reached the source
@@ -29,7 +35,8 @@ For tests: `pause_sensors` stops the sample stream, `corrupt_every = N` sends ev
 sample frame with one bit flipped and a few garbage bytes before it, and
 `latencies_s` holds, for each sample, the time until the next velocity write arrived;
 `pause_laser` stops the laser stream (the rotation goes on unseen), `corrupt_laser_every
-= N` flips one bit in every Nth laser packet.
+= N` flips one bit in every Nth laser packet; `pause_windsonic` stops the WindSonic's
+lines, `corrupt_windsonic_every = N` flips one bit between STX and ETX of every Nth line.
 """
 
 from __future__ import annotations
@@ -49,6 +56,7 @@ from osl_lite.hw import opencr
 from osl_lite.hw import sensor_protocol as proto
 from osl_lite.hw.lds02 import Lds02Streamer
 from osl_lite.hw.opencr_slave import OpenCrSlave
+from osl_lite.hw.windsonic import format_windsonic
 from osl_lite.sim.env import OslEnv
 from osl_lite.sim.scenarios import Scenario
 from osl_lite.types import LaserScan, Pose
@@ -75,13 +83,15 @@ def emulated_scenario(scenario: Scenario, start_pose: Pose | None = None) -> Sce
 
 
 class RobotEmulator:
-    """Emulated OpenCR + sensor board. `open()` -> (opencr_path, sensors_path); `serve()`."""
+    """Emulated OpenCR + sensor board (+ laser, + WindSonic). `open()` -> (opencr_path,
+    sensors_path); `serve()`."""
 
     def __init__(self, scenario: Scenario, seed: int = 0, start_index: int = 0,
                  start_pose: Pose | None = None,
                  fingerprint: int = proto.SCHEMA_FINGERPRINT, corrupt_every: int = 0,
                  clock: Callable[[], float] = time.monotonic, laser: bool = True,
-                 corrupt_laser_every: int = 0) -> None:
+                 corrupt_laser_every: int = 0, windsonic: bool = False,
+                 board_wind: bool = True, corrupt_windsonic_every: int = 0) -> None:
         self.scenario = scenario
         self.env = OslEnv(emulated_scenario(scenario, start_pose))
         self.seed = seed
@@ -117,16 +127,24 @@ class RobotEmulator:
         self.pause_laser = False
         self.corrupt_laser_every = corrupt_laser_every
         self.laser_packets_sent = 0
+        self.windsonic = windsonic
+        self.windsonic_path: str | None = None
+        self._windsonic_fd = -1
+        self.board_wind = board_wind
+        self.pause_windsonic = False
+        self.corrupt_windsonic_every = corrupt_windsonic_every
+        self.windsonic_lines_sent = 0
         self._t0_s = 0.0
         self._last_hello_s = -math.inf
         self.ready = threading.Event()
 
     # ------------------------------------------------------------------ set-up
     def open(self) -> tuple[str, str]:
-        """Reset the simulator (plume spin-up), create both ptys; their device paths."""
+        """Reset the simulator (plume spin-up), create the ptys; the OpenCR's and the
+        board's device paths (the laser's and the WindSonic's in their attributes)."""
         self._scan = self.env.reset(seed=self.seed, start_index=self.start_index).laser
         ends = []
-        for _ in range(3 if self.laser else 2):
+        for _ in range(2 + self.laser + self.windsonic):
             near, far = os.openpty()
             tty.setraw(near)
             tty.setraw(far)
@@ -137,6 +155,8 @@ class RobotEmulator:
         self.paths = (opencr_path, sensors_path)
         if self.laser:
             self._laser_fd, self.laser_path = ends[2]
+        if self.windsonic:
+            self._windsonic_fd, self.windsonic_path = ends[-1]
         self._t0_s = self.clock()
         return self.paths
 
@@ -166,6 +186,8 @@ class RobotEmulator:
         while not stop.is_set():
             wait_s = max(0.0, min(next_tick_s - self.clock(), 0.05))
             fds = [self._opencr_fd, self._sensor_fd] + ([self._laser_fd] if self.laser else [])
+            if self.windsonic:
+                fds.append(self._windsonic_fd)
             readable, _, _ = select.select(fds, [], [], wait_s)
             if self._opencr_fd in readable:
                 self._answer(self._read(self._opencr_fd))
@@ -173,6 +195,8 @@ class RobotEmulator:
                 self._read(self._sensor_fd)  # the host sends the board nothing it needs
             if self._laser_fd in readable:
                 self._read(self._laser_fd)  # nor the laser
+            if self._windsonic_fd in readable:
+                self._read(self._windsonic_fd)  # nor the WindSonic (no commands emulated)
             now_s = self.clock()
             if now_s >= next_tick_s:
                 self._tick(now_s)
@@ -248,6 +272,8 @@ class RobotEmulator:
             self._scan = result.frame.laser
         if self.laser:
             self._send_laser(now_s)
+        if self.windsonic and result.frame.wind is not None:
+            self._send_windsonic(result.frame.wind)
         if not self.pause_sensors:
             self._send_sample(result.frame, now_s)
 
@@ -262,7 +288,7 @@ class RobotEmulator:
 
     def _send_sample(self, frame, now_s: float) -> None:
         status_bits = 0
-        if frame.wind is not None:
+        if frame.wind is not None and self.board_wind:
             self._wind_seq = (self._wind_seq + 1) & 0xFF
             direction = (proto.WIND_FROM_BLANK if frame.wind.from_body_deg is None
                          else frame.wind.from_body_deg % 360)
@@ -306,6 +332,23 @@ class RobotEmulator:
                 packet = bytes(flipped)
             wire += packet
         self._write(self._laser_fd, bytes(wire))
+
+    # ------------------------------------------------------------------ WindSonic
+    def _send_windsonic(self, wind) -> None:
+        """One polar continuous line for the anemometer's new output."""
+        if self.pause_windsonic:
+            return
+        direction = None if wind.from_body_deg is None else wind.from_body_deg % 360
+        line = format_windsonic(min(wind.speed_mps, 999.99), direction)
+        self.windsonic_lines_sent += 1
+        every = self.corrupt_windsonic_every
+        if every and self.windsonic_lines_sent % every == 0:
+            flipped = bytearray(line)
+            body_bits = 8 * (line.index(0x03) - 1)  # the bytes between STX and ETX
+            bit = (self.windsonic_lines_sent * 5) % body_bits
+            flipped[1 + bit // 8] ^= 1 << (bit % 8)
+            line = bytes(flipped)
+        self._write(self._windsonic_fd, line)
 
     # ------------------------------------------------------------------ inspection
     def torque_enabled(self) -> bool:

@@ -46,11 +46,41 @@ class SafetyParams(Params):
     stale_laser_s: float = param(0.6, "s", 0.1, 10.0, "[G] 3 revolutions of a 5 Hz LDS-02")
     laser_start_timeout_s: float = param(3.0, "s", 0.2, 30.0,
                                          "[G] first revolution at start, spin-up included")
+    # A WindSonic on its own port (--windsonic): no good line for this long stops the run.
+    stale_windsonic_s: float = param(2.0, "s", 0.3, 30.0,
+                                     "[G] as the board sketch's WIND_STALE_MS; 2 outputs at 1 Hz")
+    windsonic_start_timeout_s: float = param(5.0, "s", 0.2, 30.0,
+                                             "[G] first good line at start; 0.25 Hz is 4 s")
+
+
+# What a Gill WindSonic can be set to, baud rates and framings [G: the manual's
+# configuration options as remembered, not checked against 1405-PS-0019].
+WINDSONIC_BAUDS: tuple[int, ...] = (1200, 2400, 4800, 9600, 19200, 38400)
+WINDSONIC_FRAMINGS: tuple[str, ...] = ("8N1", "8E1", "8O1")
+
+
+@dataclass(frozen=True)
+class WindSonicPortParams(Params):
+    """A WindSonic wired to the Pi (--windsonic): its serial settings."""
+
+    baud: int = param(9600, "bit/s", 1200, 38400, "[V] Gill default, as the board sketch")
+    framing: str = param("8N1", "", None, None, "[V] Gill default: 8 data bits, no parity, 1 stop")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.baud not in WINDSONIC_BAUDS:
+            valid = ", ".join(str(b) for b in WINDSONIC_BAUDS)
+            raise ConfigError(f"baud = {self.baud}: valid are {valid}")
+        if self.framing not in WINDSONIC_FRAMINGS:
+            valid = ", ".join(WINDSONIC_FRAMINGS)
+            raise ConfigError(f"framing = {self.framing!r}: valid are {valid}")
 
 
 @dataclass(frozen=True)
 class RobotIoParams:
-    """The [robot] section of a config file: [robot.opencr] and [robot.safety]."""
+    """The [robot] section of a config file: [robot.opencr], [robot.safety] and
+    [robot.windsonic]."""
 
     opencr: OpenCrParams = field(default_factory=OpenCrParams)
     safety: SafetyParams = field(default_factory=SafetyParams)
+    windsonic: WindSonicPortParams = field(default_factory=WindSonicPortParams)

@@ -1,5 +1,5 @@
 """The real Turtlebot3 as a control-loop backend: OpenCR over DYNAMIXEL 2.0, sensor board,
-and optionally the LDS-02 laser.
+and optionally the LDS-02 laser and a WindSonic on its own port.
 
 One loop step (osl_lite/loop.py calls read, then send):
 
@@ -8,6 +8,8 @@ One loop step (osl_lite/loop.py calls read, then send):
              pose past the arena walls + margin -> OutsideArena
              laser port (if any): read what it has, never wait; no whole revolution
              for stale_laser_s -> LaserStale
+             WindSonic port (if any): read what it has, never wait; no good line
+             for stale_windsonic_s -> WindSonicStale
              healthy: WATCHDOG=1 to systemd; SensorFrame(t, pose, MQ-3, wind, laser, vision)
     send():  at the source or out of time -> outcome set, STOP sent instead
              WRITE the 24-byte velocity at 150, then the heartbeat at 19; never waits,
@@ -24,6 +26,12 @@ its own 5 Hz). Without one, `laser` is always None and obstacle flags never rise
 start the laser must deliver a revolution within laser_start_timeout_s, before torque
 is enabled. Vision comes from an optional callable returning the latest VisionSample
 (None with `--camera none`).
+
+With a WindSonic port (`--windsonic`, the anemometer wired to the Pi rather than to the
+board), its lines are read by osl_lite/hw/windsonic_port.py and the newest good reading
+since the previous frame is the frame's wind (else None); the board's wind is then not
+used, its MQ-3 still is. At start it must deliver a good line within
+windsonic_start_timeout_s, before torque is enabled.
 
 The search ends "found" when the pose estimate is within the success radius of the
 declared source (as the simulator scores a run) and "timeout" at the time limit.
@@ -48,13 +56,23 @@ from osl_lite.hw.safety import (
     OutsideArena,
     SafetyStop,
     SensorStale,
+    WindSonicStale,
     check_pose_in_arena,
 )
 from osl_lite.hw.sdnotify import Notifier
 from osl_lite.hw.sensor_board import SensorBoardLink, wind_from_sample
 from osl_lite.hw.transport import BytePort
+from osl_lite.hw.windsonic_port import WindSonicLink
 from osl_lite.sim.arena import Arena
-from osl_lite.types import STOP, Command, LaserScan, Pose, SensorFrame, VisionSample
+from osl_lite.types import (
+    STOP,
+    Command,
+    LaserScan,
+    Pose,
+    SensorFrame,
+    VisionSample,
+    WindSample,
+)
 
 log = logging.getLogger("osl_lite.robot")
 
@@ -115,8 +133,8 @@ class LaserLink:
 
 
 class RobotBackend:
-    """Backend over two ports, three with the laser. Call `start()` first; `outcome` None
-    while searching."""
+    """Backend over two ports, up to four with the laser and the WindSonic. Call `start()`
+    first; `outcome` None while searching."""
 
     def __init__(self, opencr_port: BytePort, sensor_port: BytePort, start_pose: Pose,
                  arena: Arena, source_xy_m: tuple[float, float], success_radius_m: float,
@@ -124,13 +142,16 @@ class RobotBackend:
                  notifier: Notifier | None = None,
                  vision: Callable[[], VisionSample | None] | None = None,
                  clock: Callable[[], float] = time.monotonic,
-                 laser_port: BytePort | None = None) -> None:
+                 laser_port: BytePort | None = None,
+                 windsonic_port: BytePort | None = None) -> None:
         self.params = params = params or RobotIoParams()
         p = params.opencr
         self.dxl_id = p.dxl_id
         self.master = DxlMaster(opencr_port, p.reply_timeout_s, p.retries, clock)
         self.board = SensorBoardLink(sensor_port, clock)
         self.laser = None if laser_port is None else LaserLink(laser_port, clock)
+        self.windsonic = (None if windsonic_port is None
+                          else WindSonicLink(windsonic_port, clock))
         self.odometry = WheelOdometry(start_pose, p.wheel_radius_m, p.wheel_separation_m,
                                       p.tick_to_rad, use_imu=p.pose_source == "wheels+imu")
         self.arena = arena
@@ -175,6 +196,9 @@ class RobotBackend:
         if self.laser is not None:
             self.laser.wait_first_scan(self.params.safety.laser_start_timeout_s)
             log.info("laser: LDS-02 revolutions of %d beams", len(self.laser.latest.ranges_m))
+        if self.windsonic is not None:
+            self.windsonic.wait_first_line(self.params.safety.windsonic_start_timeout_s)
+            log.info("windsonic: wired to the Pi; its wind replaces the board's")
         self.torque_touched = True
         self._write_velocity(STOP)
         self.master.send(opencr.torque_packet(True, self.dxl_id), self.dxl_id)
@@ -259,10 +283,13 @@ class RobotBackend:
             self.fault = exc
             raise
         laser = self._next_scan()
-        wind = None
-        if sample.wind_seq != self._wind_seq:
-            self._wind_seq = sample.wind_seq
-            wind = wind_from_sample(sample)
+        if self.windsonic is not None:
+            wind = self._next_wind()
+        else:
+            wind = None
+            if sample.wind_seq != self._wind_seq:
+                self._wind_seq = sample.wind_seq
+                wind = wind_from_sample(sample)
         t_s = arrival_s - self._t0_s
         if self._started:  # healthy: a fresh sample, a live OpenCR, a sane pose
             self.notifier.watchdog()
@@ -290,3 +317,20 @@ class RobotBackend:
             )
             raise self.fault
         return self.laser.take()
+
+    def _next_wind(self) -> WindSample | None:
+        """The newest good WindSonic reading since the last frame; WindSonicStale when
+        there has been none for stale_windsonic_s."""
+        link = self.windsonic
+        assert link is not None
+        link.poll()
+        limit_s = self.params.safety.stale_windsonic_s
+        age_s = self.clock() - (link.last_good_s or self._t0_s)
+        if age_s > limit_s:
+            reader = link.reader
+            self.fault = WindSonicStale(
+                f"no good WindSonic line for {age_s:.2f} s (limit stale_windsonic_s = "
+                f"{limit_s} s; {reader.bad_lines} bad lines)"
+            )
+            raise self.fault
+        return link.take()

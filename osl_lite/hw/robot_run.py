@@ -9,11 +9,13 @@
 |-----------------------------|----------|-------------|
 | at the source / time limit  | found / timeout | 0    |
 | SIGTERM / SIGINT            | stopped  | 143 / 130   |
-| stale sensor, stale laser, outside arena | fault | 1   |
+| stale sensor, stale laser, stale windsonic, outside arena | fault | 1 |
 | any other exception         | fault    | 1           |
 | a device missing or wrong at start-up | StartError (one line) | 1 |
 
 The laser (`laser_url`, `--laser`) is optional: without it no scan reaches the controller.
+So is a WindSonic wired to the Pi (`windsonic_url`, `--windsonic`): with it, its wind
+replaces the board's.
 
 `stop_motors(url)` is the service's ExecStopPost: velocity 0, torque off, nothing else.
 """
@@ -40,6 +42,7 @@ from osl_lite.hw.safety import EXIT_FAULT, SafetyStop, SignalGuard, StopRequeste
 from osl_lite.hw.sdnotify import Notifier
 from osl_lite.hw.sensor_board import BoardSilent
 from osl_lite.hw.transport import open_port
+from osl_lite.hw.windsonic_port import WindSonicSilent
 from osl_lite.loop import run_loop
 from osl_lite.sim.scenarios import Scenario
 from osl_lite.steplog import StepLog
@@ -85,6 +88,9 @@ class RunSummary:
     laser_scans: int = 0  # whole revolutions decoded (0 without --laser)
     laser_bad_packets: int = 0
     laser_bad_reasons: dict[str, int] = field(default_factory=dict)
+    windsonic_good_lines: int = 0  # good lines from a WindSonic on its own port (--windsonic)
+    windsonic_bad_lines: int = 0
+    windsonic_bad_reasons: dict[str, int] = field(default_factory=dict)
 
 
 def run_robot(opencr_url: str, sensors_url: str, scenario: Scenario, method: str,
@@ -92,7 +98,8 @@ def run_robot(opencr_url: str, sensors_url: str, scenario: Scenario, method: str
               io_params: RobotIoParams | None = None, notifier: Notifier | None = None,
               controller: Controller | None = None,
               vision: Callable[[], VisionSample | None] | None = None,
-              time_limit_s: float | None = None, laser_url: str | None = None) -> RunSummary:
+              time_limit_s: float | None = None, laser_url: str | None = None,
+              windsonic_url: str | None = None) -> RunSummary:
     """One search; always leaves the motors stopped. StartError when a device is wrong."""
     io_params = io_params or RobotIoParams()
     notifier = notifier or Notifier()
@@ -105,11 +112,17 @@ def run_robot(opencr_url: str, sensors_url: str, scenario: Scenario, method: str
         if laser_url is not None:
             laser_port = open_port(laser_url, baud=LASER_BAUD)
             ports.append(laser_port)
+        windsonic_port = None
+        if windsonic_url is not None:
+            ws = io_params.windsonic
+            windsonic_port = open_port(windsonic_url, baud=ws.baud, framing=ws.framing)
+            ports.append(windsonic_port)
         backend = RobotBackend(
             ports[0], ports[1], start_pose, scenario.arena, scenario.source_xy_m,
             scenario.success_radius_m,
             scenario.time_limit_s if time_limit_s is None else time_limit_s,
-            io_params, notifier, vision, laser_port=laser_port)
+            io_params, notifier, vision, laser_port=laser_port,
+            windsonic_port=windsonic_port)
         controller = controller or Controller(config, method)
         summary = _search(backend, controller, notifier, log_path)
     finally:
@@ -173,7 +186,7 @@ def _start(backend: RobotBackend) -> None:
         backend.start()
     except (DxlTimeout, StatusError, OpenCrMismatch) as exc:
         raise StartError(f"OpenCR: {exc}") from None
-    except (BoardSilent, proto.SchemaMismatchError, LaserSilent) as exc:
+    except (BoardSilent, proto.SchemaMismatchError, LaserSilent, WindSonicSilent) as exc:
         raise StartError(str(exc)) from None
 
 
@@ -194,6 +207,11 @@ def _fill_counters(summary: RunSummary, backend: RobotBackend) -> None:
         summary.laser_scans = decoder.scans
         summary.laser_bad_packets = decoder.bad_packets
         summary.laser_bad_reasons = dict(decoder.bad_reasons)
+    if backend.windsonic is not None:
+        reader = backend.windsonic.reader
+        summary.windsonic_good_lines = reader.good_lines
+        summary.windsonic_bad_lines = reader.bad_lines
+        summary.windsonic_bad_reasons = dict(reader.bad_reasons)
     pose = backend.odometry.pose
     summary.final_pose = (round(pose.x_m, 3), round(pose.y_m, 3), round(pose.yaw_rad, 3))
 

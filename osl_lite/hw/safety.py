@@ -9,6 +9,7 @@ stop and says why, in one line:
 | signal              | SignalGuard: SIGTERM or SIGINT                | 128 + signal|
 | stale sensor        | RobotBackend.read: no sample for stale_sensor_s | 1         |
 | stale laser         | RobotBackend.read: no revolution for stale_laser_s (--laser) | 1  |
+| stale windsonic     | RobotBackend.read: no good line for stale_windsonic_s (--windsonic) | 1 |
 | outside the arena   | RobotBackend.read: pose estimate past a wall + margin | 1   |
 | exception           | anything else raised in the loop              | 1           |
 
@@ -46,6 +47,10 @@ class SensorStale(SafetyStop):
 
 class LaserStale(SafetyStop):
     """No whole laser revolution for longer than allowed (obstacles would go unseen)."""
+
+
+class WindSonicStale(SafetyStop):
+    """No good line from a directly wired WindSonic for longer than allowed."""
 
 
 class OutsideArena(SafetyStop):

@@ -16,7 +16,8 @@ One line, ASCII, no spaces on the wire:
 `parse_windsonic` returns the speed in m/s whatever the units. It serves a WindSonic wired
 to the Pi; the sensor board runs its C twin, firmware_protocol/sensor_board/windsonic_line.h,
 and the host tests check both on the same lines.
-`format_windsonic` writes such a line (the emulator uses it).
+`format_windsonic` writes such a line (the emulator uses it). The line reader for a
+WindSonic on its own serial port is osl_lite/hw/windsonic_port.py.
 """
 
 from __future__ import annotations
@@ -46,7 +47,15 @@ STATUS_TEXT: dict[int, str] = {
 
 
 class WindSonicError(ValueError):
-    """A line that is not a valid polar continuous message; the message says why."""
+    """A line that is not a valid polar continuous message; the message says why.
+
+    `reason` is the kind, for counters: "framing" (STX, ETX or the checksum's place),
+    "checksum" (not hex, or not the XOR of the bytes) or "fields" (a field is wrong).
+    """
+
+    def __init__(self, message: str, reason: str = "fields") -> None:
+        super().__init__(message)
+        self.reason = reason
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,6 +84,17 @@ def xor_checksum(body: bytes) -> int:
     return value
 
 
+_HEX_DIGITS = b"0123456789ABCDEFabcdef"
+
+
+def _hex2(text: bytes) -> int | None:
+    """Two hex digits as a number, None for anything else; as the C twin's osl_ws_hex,
+    so no sign, space or underscore slips through as int(text, 16) would let it."""
+    if len(text) != 2 or any(byte not in _HEX_DIGITS for byte in text):
+        return None
+    return int(text, 16)
+
+
 def parse_windsonic(line: bytes | str) -> WindReading:
     """Parse one line; WindSonicError with a one-line reason for anything wrong.
 
@@ -85,20 +105,21 @@ def parse_windsonic(line: bytes | str) -> WindReading:
     start = raw.find(bytes([STX]))
     end = raw.rfind(bytes([ETX]))
     if start != 0:
-        raise WindSonicError(f"no STX at the start of the line: {raw[:24]!r}")
+        raise WindSonicError(f"no STX at the start of the line: {raw[:24]!r}", "framing")
     if end < 0:
-        raise WindSonicError(f"no ETX in the line: {raw[:40]!r}")
+        raise WindSonicError(f"no ETX in the line: {raw[:40]!r}", "framing")
     body = raw[1:end]
     check_text = raw[end + 1:]
     if len(check_text) != 2:
-        raise WindSonicError(f"checksum must be two hex digits after ETX, got {check_text!r}")
-    try:
-        check_rx = int(check_text, 16)
-    except ValueError:
-        raise WindSonicError(f"checksum {check_text!r} is not hex") from None
+        raise WindSonicError(f"checksum must be two hex digits after ETX, got {check_text!r}",
+                             "framing")
+    check_rx = _hex2(check_text)
+    if check_rx is None:
+        raise WindSonicError(f"checksum {check_text!r} is not hex", "checksum")
     check = xor_checksum(body)
     if check != check_rx:
-        raise WindSonicError(f"bad checksum: line says {check_rx:02X}, bytes give {check:02X}")
+        raise WindSonicError(f"bad checksum: line says {check_rx:02X}, bytes give {check:02X}",
+                             "checksum")
     try:
         text = body.decode("ascii")
     except UnicodeDecodeError:
@@ -128,10 +149,9 @@ def parse_windsonic(line: bytes | str) -> WindReading:
     speed = float(speed_text)
     if len(status_text) != 2:
         raise WindSonicError(f"status must be two digits, got {status_text!r}")
-    try:
-        status = int(status_text, 16)
-    except ValueError:
-        raise WindSonicError(f"status {status_text!r} is not a status code") from None
+    status = _hex2(status_text.encode("ascii"))
+    if status is None:
+        raise WindSonicError(f"status {status_text!r} is not a status code")
     return WindReading(speed * UNIT_TO_MPS[units], direction_deg, status, unit_id)
 
 
