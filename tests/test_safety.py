@@ -216,3 +216,42 @@ def test_signal_guard_raises_once_then_holds_and_restores_the_handlers():
         time.sleep(0.05)
     assert guard.received == ["SIGTERM", "SIGTERM"]
     assert signal.getsignal(signal.SIGTERM) == before
+
+
+class SignalsInFinaliser:
+    """Sends SIGTERM from its finaliser, where Python drops the handler's exception."""
+
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
+DROPPED = pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+
+
+@DROPPED
+def test_a_signal_whose_exception_was_dropped_is_raised_again():
+    Finalised = SignalsInFinaliser
+
+    with SignalGuard() as guard:
+        Finalised()  # collected at once: the StopRequested is "ignored" by Python
+        assert guard.stop_requested is not None
+        with pytest.raises(StopRequested, match="SIGTERM received"):
+            guard.raise_pending()
+        guard.hold()  # the stop path has begun: nothing more is raised
+        guard.raise_pending()
+    assert guard.received == ["SIGTERM"]
+
+
+@DROPPED
+def test_a_dropped_signal_still_stops_the_search(tmp_path):
+    def hook(step):
+        if step == 8:
+            SignalsInFinaliser()  # the StopRequested is dropped inside the step
+
+    with running_emulator(start_pose=FAR_START) as emulator:
+        summary = search(emulator, tmp_path / "run", start_pose=FAR_START,
+                         controller=HookedController(hook))
+        assert motors_stopped(emulator)
+    assert (summary.outcome, summary.exit_code, summary.motors_stopped) == ("stopped", 143, True)
+    assert summary.reason == "SIGTERM received"
+    assert summary.steps <= 10  # the next read raised it again

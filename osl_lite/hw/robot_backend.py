@@ -172,6 +172,8 @@ class RobotBackend:
         self._last_status_s = -math.inf
         self.torque_touched = False
         self.fault: SafetyStop | None = None  # the first safety stop raised, kept for the log
+        # called before every read: raises a stop that was asked for (SignalGuard)
+        self.pending_stop: Callable[[], None] | None = None
         self._started = False
         self._fresh = False
         self.stops = 0
@@ -214,6 +216,8 @@ class RobotBackend:
         """The frame of the next sample, waited for; once the search has an outcome, the
         frame it ended on."""
         assert self._frame is not None, "call start() first"
+        if self.pending_stop is not None:
+            self.pending_stop()
         if not self._fresh and self.outcome is None:
             self._frame = self._next_frame()
             self._fresh = True

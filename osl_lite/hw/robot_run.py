@@ -141,6 +141,7 @@ def _search(backend: RobotBackend, controller: Controller, notifier: Notifier,
             _start(backend)
             notifier.ready("searching")
             step_log = _CountedLog(log_path)
+            backend.pending_stop = guard.raise_pending
             report = run_loop(controller, backend, log=step_log, realtime=False)
             summary = RunSummary(report.outcome, f"search ended: {report.outcome}", 0,
                                  steps=report.steps)

@@ -77,18 +77,32 @@ class SignalGuard:
     """Context manager: the first SIGTERM or SIGINT raises StopRequested in the main
     thread; after that, or once `hold()` is called (the stop path has begun), signals
     are only logged, so nothing interrupts the motors being stopped. The previous
-    handlers come back on exit."""
+    handlers come back on exit.
+
+    A handler's exception lands wherever the main thread happens to be, and Python drops
+    one raised inside a finaliser or a callback it calls itself ("Exception ignored in
+    ..."). So the request is also kept: `raise_pending()`, which the backend calls on
+    every read, raises it again until `hold()`; a dropped stop costs one step, never the
+    stop."""
 
     SIGNALS = (signal.SIGTERM, signal.SIGINT)
 
     def __init__(self) -> None:
         self.received: list[str] = []
         self.stop_requested: StopRequested | None = None
-        self._holding = False
+        self._holding = False  # signals are only logged from now on
+        self._stopping = False  # the stop path has begun (hold())
         self._previous: dict[int, object] = {}
 
     def hold(self) -> None:
         self._holding = True
+        self._stopping = True
+
+    def raise_pending(self) -> None:
+        """Raise the signal's StopRequested again if it was asked for and the stop path
+        has not begun (the first raise was dropped); otherwise nothing."""
+        if self.stop_requested is not None and not self._stopping:
+            raise self.stop_requested
 
     def _handle(self, signum: int, _frame: FrameType | None) -> None:
         name = signal.Signals(signum).name
