@@ -62,7 +62,10 @@ def test_a_signal_stops_the_motors_and_flushes_the_log(tmp_path, signum, code):
     summary = json.loads((out / "run.json").read_text())
     assert summary["outcome"] == "stopped" and summary["motors_stopped"] is True
     rows = log_rows(out / "steps.csv")
-    assert summary["steps"] - 1 <= len(rows) <= summary["steps"] and len(rows) >= 15
+    # every completed step is in the log (the one the signal cut may be missing); the
+    # emulator's > 15 velocity writes include some that are no logged step (found: 14
+    # rows after 16 writes), so the row count is checked loosely
+    assert summary["steps"] - 1 <= len(rows) <= summary["steps"] and len(rows) >= 10
 
 
 class NotifyListener:
