@@ -31,7 +31,7 @@ from osl_lite import behaviours
 from osl_lite.behaviours import Intent
 from osl_lite.config import ControllerConfig, Motion
 from osl_lite.perception.percept import Flags, Percept, Plan
-from osl_lite.planners.bayes import BayesPlanner
+from osl_lite.planners.bayes import BayesPlanner, map_guided
 from osl_lite.planners.moth import MothPlanner
 from osl_lite.policy.planner import PolicyPlannerFactory
 
@@ -93,6 +93,10 @@ def obstacle_near(flags: Flags) -> bool:
     return flags.obstacle_near
 
 
+def obstacle_close(flags: Flags) -> bool:
+    return flags.obstacle_close
+
+
 def plume_visible(flags: Flags) -> bool:
     return flags.plume_visible
 
@@ -132,6 +136,8 @@ BEHAVIOURS: tuple[Behaviour, ...] = (
               "at the source the search is over: stop [001 3.6]"),
     Behaviour(11, "clear-path",     45,   path_blocked,   behaviours.clear_path,
               "the experts' path is blocked: turn on the spot, no more [000; docs/departures.md]"),
+    Behaviour(13, "avoid-close",    42,   obstacle_close, behaviours.obstacle_avoid,
+              "fusion-bayes: Algorithm 1 where a wall is close, not merely near [docs/fusion-bayes.md]"),
     Behaviour(2,  "obstacle-avoid", 40,   obstacle_near,  behaviours.obstacle_avoid,
               "no sensed plume is worth a collision [001 3.3, Algorithm 1]"),
     Behaviour(3,  "vision",         30,   plume_visible,  behaviours.vision,
@@ -174,6 +180,14 @@ METHOD_TABLES: tuple[Method, ...] = (
         (1, 11, 7, 10),
         "000 expert: Bayesian map, Pang & Farrell (ref 2)",
         BayesPlanner,
+        expert_senses=True,
+    ),
+    Method(
+        "fusion-bayes",
+        (1, 11, 13, 3, 4, 7, 10),
+        "beyond the papers: 001's fusion, with 000's Bayesian map once the odour is lost "
+        "(docs/fusion-bayes.md)",
+        map_guided,
         expert_senses=True,
     ),
     *(

@@ -158,13 +158,8 @@ def reacquire(percept: Percept, plan: Plan, motion: Motion) -> HeadingIntent:
 
 def clear_path(percept: Percept, plan: Plan, motion: Motion) -> VelocityIntent:
     """The experts' collision guard (perception/path_guard.py): the path ahead is blocked, so
-    turn on the spot, towards the side with the more clearance, until it is clear."""
-    beams = percept.turn_beams_m
-    # the greater clearance of laser[45], laser[315]; on a tie, of laser[90], laser[270]
-    if beams.slight_left_m != beams.slight_right_m:
-        left = beams.slight_left_m > beams.slight_right_m
-    else:
-        left = beams.left_m >= beams.right_m
+    turn on the spot, away from the returns that block it, until it is clear."""
+    left = percept.path_turn_left
     return VelocityIntent(0.0, motion.avoid_turn_radps if left else -motion.avoid_turn_radps)
 
 

@@ -90,6 +90,11 @@ class Obstacle(Params):
     # there for as long as the wall lasts (docs/departures.md). Algorithm 1 keeps thr.
     guard_diagonal_m: float = param(0.75, "m", 0.0, 8.0, "[001] laser[45], laser[315] < thr")
     guard_side_m: float = param(0.5, "m", 0.0, 8.0, "[lab] ranges[60]/[180] < 0.5")
+    # fusion-bayes's avoid-close row (docs/fusion-bayes.md): Algorithm 1 only where a wall is
+    # close, so that the navigation rows steer along walls that are merely near; the
+    # experts' collision guard (clear-path, above it) catches what Algorithm 1 then misses.
+    close_diagonal_m: float = param(0.5, "m", 0.0, 8.0, "[G] fusion-bayes: laser[45], [315]")
+    close_side_m: float = param(0.3, "m", 0.0, 8.0, "[G] fusion-bayes: laser[90], [270]")
     # Turn one way per blockage (the lab rotates "until clear"); false = Algorithm 1 re-reads
     # the beams on every scan and can flip-flop in front of a box face.
     latch_turn: bool = param(True, "", None, None, "[lab] rotate until the front is clear")
@@ -183,6 +188,11 @@ class Bayes(Params):
     )
     # Find-plume before the map is confident (reference 2.4), as moth's.
     sweep_upwind_deg: float = param(20.0, "deg", 0.0, 89.0, "[lab] find zigzag 70/110 deg")
+    # fusion-bayes's map-guided sweep (planners/map_sweep.py): cells this near the path are
+    # explored. A source there would have been met: the plume is narrow at its start.
+    explored_radius_m: float = param(
+        0.5, "m", 0.0, 5.0, "[G] fusion-bayes: a source this near the path is met"
+    )
     bout_events: bool = param(
         True, "", None, None, "bayes' d_k: bouts (true) or the level detector (false)"
     )

@@ -5,6 +5,7 @@
 | id | paper table | cells |
 |---|---|---|
 | fusion-table3 | 001 Table 3 | fusion-{laminar,turbulent}-v1 x olfaction, vision, fusion |
+| fusion-bayes | 001 Table 3 and beyond | fusion-table3's cells and fusion-bayes on both airflows |
 | trace-table2 | 000 Table II | trace-table2-v1 x the six trace methods |
 | trace-unseen | 000 IV.B (no numbers given) | trace-unseen-{a,b,c}-v1 x the six trace methods |
 
@@ -56,6 +57,19 @@ FUSION_TABLE3 = Experiment(
     },
 )
 
+# Beyond the papers (docs/fusion-bayes.md): 001's fusion with 000's Bayesian map, beside
+# 001's three methods; the paper's rows are Table 3's.
+FUSION_BAYES = Experiment(
+    id="fusion-bayes",
+    description="fusion-bayes beside 001's three methods in laminar and turbulent airflow",
+    cells=tuple(
+        (scenario, method)
+        for scenario in ("fusion-laminar-v1", "fusion-turbulent-v1")
+        for method in ("olfaction", "vision", "fusion", "fusion-bayes")
+    ),
+    paper=FUSION_TABLE3.paper,
+)
+
 # 000 Table II: 10 real tests per method, source (-1, 5), tests 1-5 from (-0.7, 2) and
 # 6-10 from (-1.2, 1); every test found the source. mu and sigma are the table's last row
 # (sigma is the sample standard deviation: the listed times give 3.94 and 7.01).
@@ -90,7 +104,9 @@ TRACE_UNSEEN = Experiment(
     paper={},
 )
 
-EXPERIMENTS: dict[str, Experiment] = {e.id: e for e in (FUSION_TABLE3, TRACE_TABLE2, TRACE_UNSEEN)}
+EXPERIMENTS: dict[str, Experiment] = {
+    e.id: e for e in (FUSION_TABLE3, FUSION_BAYES, TRACE_TABLE2, TRACE_UNSEEN)
+}
 
 
 def side_by_side(experiment: Experiment, summaries: list[dict]) -> str:

@@ -79,6 +79,18 @@ def expected_behaviour(flags: Flags, method: str) -> str:
     experts of 000, and 000's networks (the policy's row under declare and clear-path)."""
     if flags.at_source:
         return "declare"
+    if method == "fusion-bayes":
+        # beyond the papers (docs/fusion-bayes.md): the collision guard, Algorithm 1 where a
+        # wall is close, 001's vision and olfaction, then the Bayesian map's two rows
+        if flags.path_blocked:
+            return "clear-path"
+        if flags.obstacle_close:
+            return "avoid-close"
+        if flags.plume_visible:
+            return "vision"
+        if flags.odour_detected:
+            return "olfaction"
+        return "go-to-estimate" if flags.source_estimated else "find-plume"
     if method in EXPERT_METHODS + LEARNED_METHODS and flags.path_blocked:
         return "clear-path"  # the experts' collision guard (perception/path_guard.py)
     if method in LEARNED_METHODS:
@@ -107,13 +119,16 @@ def expected_behaviour(flags: Flags, method: str) -> str:
 FUSION_METHODS = ("fusion", "olfaction", "vision")
 EXPERT_METHODS = ("moth", "bayes")
 LEARNED_METHODS = ("fnn-moth", "lstm-moth", "fnn-bayes", "lstm-bayes")
+BEYOND_METHODS = ("fusion-bayes",)
 
 # --- the truth table: every flag combination, every method --------------------------------
 
 
 def test_every_flag_combination_and_five_methods():
     assert len(set(ALL_FLAGS)) == len(ALL_FLAGS) == 2 ** len(FLAG_NAMES)
-    assert set(METHOD_NAMES) == set(FUSION_METHODS + EXPERT_METHODS + LEARNED_METHODS)
+    assert set(METHOD_NAMES) == set(
+        FUSION_METHODS + EXPERT_METHODS + LEARNED_METHODS + BEYOND_METHODS
+    )
 
 
 def test_exactly_the_diagrams_behaviour_is_chosen_for_every_flag_combination():
@@ -136,12 +151,14 @@ def test_exactly_the_diagrams_behaviour_is_chosen_for_every_flag_combination():
 
 @pytest.mark.parametrize("method", METHOD_NAMES)
 def test_the_safety_row_preempts_every_navigation_row(method):
-    expert = method in EXPERT_METHODS + LEARNED_METHODS
+    expert = method in EXPERT_METHODS + LEARNED_METHODS + BEYOND_METHODS
     guard_row = "clear-path" if expert else "obstacle-avoid"
     for flags in ALL_FLAGS:
         near = flags.path_blocked if expert else flags.obstacle_near
         if near and not flags.at_source:
             assert select(flags, method).name == guard_row
+        if method in BEYOND_METHODS and flags.obstacle_close and not flags.at_source:
+            assert select(flags, method).name in ("clear-path", "avoid-close")
 
 
 def test_declare_preempts_everything_and_each_method_has_its_default():
@@ -314,6 +331,7 @@ percepts = st.builds(
     pose=st.builds(Pose, st.floats(-5.0, 5.0), st.floats(-5.0, 5.0), angles_rad),
     at_source=st.booleans(),
     obstacle_near=st.booleans(),
+    obstacle_close=st.booleans(),
     plume_visible=st.booleans(),
     odour_detected=st.booleans(),
     path_blocked=st.booleans(),

@@ -36,6 +36,7 @@ def test_the_shipped_table_is_001s_and_000s():
     assert [(row.id, row.name) for row in BEHAVIOURS] == [
         (1, "declare"),
         (11, "clear-path"),
+        (13, "avoid-close"),
         (2, "obstacle-avoid"),
         (3, "vision"),
         (4, "olfaction"),
@@ -65,6 +66,16 @@ def test_the_shipped_table_is_001s_and_000s():
     assert [row.name for row in METHODS["bayes"]] == [
         "declare",
         "clear-path",
+        "go-to-estimate",
+        "find-plume",
+    ]
+    # fusion's rows, then the map's where fusion crosses the wind (a seen plume first)
+    assert [row.name for row in METHODS["fusion-bayes"]] == [
+        "declare",
+        "clear-path",
+        "avoid-close",
+        "vision",
+        "olfaction",
         "go-to-estimate",
         "find-plume",
     ]
@@ -117,15 +128,15 @@ def test_a_broken_table_is_refused(message, rows, methods, retired):
 def test_a_new_method_joins_through_the_same_tables():
     """Room to grow: a new row with a fresh id and a new method naming it pass the checks."""
     planner = Behaviour(
-        13,
+        14,
         "infotaxis-step",
         25,
         lambda flags: flags.odour_detected,
         behaviours.olfaction,
         "a later planner row",
     )
-    rows = BEHAVIOURS[:4] + (planner,) + BEHAVIOURS[4:]
-    check_tables(rows, METHOD_TABLES + (Method("infotaxis", (1, 2, 13, 5), "later"),), RETIRED_IDS)
+    rows = BEHAVIOURS[:5] + (planner,) + BEHAVIOURS[5:]
+    check_tables(rows, METHOD_TABLES + (Method("infotaxis", (1, 2, 14, 5), "later"),), RETIRED_IDS)
 
 
 def test_describe_method_lists_the_rows_in_priority_order():

@@ -14,9 +14,8 @@ from osl_lite import behaviours
 from osl_lite.config import ControllerConfig, Moth, Motion, Threshold
 from osl_lite.controller import Controller
 from osl_lite.perception.bout import BoutDetector, slope_noise_cps
-from osl_lite.perception.lidar import Beams
 from osl_lite.perception.path_guard import PathGuard
-from osl_lite.perception.percept import NO_PLAN, Percept, Perception
+from osl_lite.perception.percept import NO_PLAN, Perception
 from osl_lite.types import LaserScan, Pose, SensorFrame, WindSample
 from osl_lite.wind_convention import reading_from_downwind
 
@@ -133,23 +132,36 @@ def test_the_guard_follows_a_change_of_scan_geometry():
     assert g.update(LaserScan(ranges, 0.0, 2.0 * math.pi / 460, 0.16, 8.0)) is False
 
 
-def percept_with(turn_beams: Beams) -> Percept:
-    return quiet_percept(path_blocked=True, turn_beams_m=turn_beams)
+def point_scan(points_xy_m: list[tuple[float, float]]) -> LaserScan:
+    """Returns at these body-frame points (from the laser at x_l behind the centre)."""
+    ranges = np.full(360, np.nan)
+    for x_m, y_m in points_xy_m:
+        lx = x_m - MOTH.guard_laser_x_m
+        ranges[round(math.degrees(math.atan2(y_m, lx))) % 360] = math.hypot(lx, y_m)
+    return LaserScan(ranges, 0.0, math.radians(1.0), 0.16, 8.0)
 
 
-@pytest.mark.parametrize(
-    ("beams", "sign"),
-    [
-        (Beams(0.3, 1.0, 0.5, 1.0, 1.0), 1.0),  # more room at 45 deg: turn left
-        (Beams(0.3, 0.5, 1.0, 1.0, 1.0), -1.0),
-        (Beams(0.3, 0.5, 0.5, 0.4, 2.0), -1.0),  # a tie at 45 deg: the sides decide
-    ],
-)
-def test_clear_path_turns_on_the_spot_towards_the_clearance(beams, sign):
+def test_the_guard_turns_away_from_what_blocks_the_path_and_holds_the_side():
+    g = guard()
+    # a corner ahead on the right (returns at y < 0): turn left
+    assert g.update(point_scan([(0.25, -0.1), (0.3, -0.15)])) is True and g.turn_left
+    # still blocked, now by returns on the left as the robot turns: the side is kept
+    assert g.update(point_scan([(0.25, 0.1)])) is True and g.turn_left
+    assert g.update(point_scan([])) is False
+    # a new blockage on the left: turn right
+    assert g.update(point_scan([(0.25, 0.12)])) is True and not g.turn_left
+    g.reset()
+    assert not g.blocked and not g.turn_left
+
+
+@pytest.mark.parametrize("left", [True, False])
+def test_clear_path_turns_on_the_spot_the_guards_way(left):
     motion = Motion()
-    intent = behaviours.clear_path(percept_with(beams), NO_PLAN, motion)
+    intent = behaviours.clear_path(
+        quiet_percept(path_blocked=True, path_turn_left=left), NO_PLAN, motion
+    )
     assert intent.linear_mps == 0.0
-    assert intent.angular_radps == sign * motion.avoid_turn_radps
+    assert intent.angular_radps == (1.0 if left else -1.0) * motion.avoid_turn_radps
 
 
 # ------------------------------------------------------------------ wired into the experts

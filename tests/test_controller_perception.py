@@ -402,7 +402,8 @@ def test_flags_start_false_and_each_sets_from_its_sensor():
     perception = Perception(config)
     assert flags_of(perception.update(frame(0.0)), NO_PLAN) == Flags()
     p = perception.update(frame(0.1, laser=full_scan(0.74)))
-    assert flags_of(p, NO_PLAN) == Flags(obstacle_near=True)
+    # the front < thr raises both: the wide guard of 001 and fusion-bayes's close one
+    assert flags_of(p, NO_PLAN) == Flags(obstacle_near=True, obstacle_close=True)
     p = perception.update(frame(0.2, laser=full_scan(0.75)))  # < thr, not <=
     assert flags_of(p, NO_PLAN) == Flags()
     p = perception.update(frame(0.3, vision=VisionSample(0.25, PlumeBox(100.0, 40.0))))
@@ -499,3 +500,15 @@ def test_a_shallow_approach_to_a_wall_is_not_driven_on():
     driven = Controller(pencil, "fusion").step(frame_)
     assert driven.percept.beams_m.front_m > 0.75
     assert driven.command == Command(0.08, 0.0)
+
+
+def test_obstacle_close_reads_the_nearer_side_distances():
+    """obstacle_near: diagonals < 0.75 m, sides < 0.5 m; obstacle_close: 0.5 m, 0.3 m."""
+    config = ControllerConfig()
+    assert (config.obstacle.close_diagonal_m, config.obstacle.close_side_m) == (0.5, 0.3)
+    for side_m, near, close in ((0.45, True, False), (0.29, True, True), (0.6, False, False)):
+        perception = Perception(config)
+        ranges = np.full(360, 5.0)
+        ranges[85:96] = side_m  # laser[90] only: the left side
+        p = perception.update(frame(0.0, laser=scan(ranges)))
+        assert (p.obstacle_near, p.obstacle_close) == (near, close), side_m

@@ -160,6 +160,111 @@ def fusion_table3() -> str:
     return "\n".join(lines)
 
 
+_AIRFLOW = {"fusion-laminar-v1": "Laminar", "fusion-turbulent-v1": "Turbulent"}
+_FUSION_LABEL = {
+    "olfaction": "Olfaction-only",
+    "vision": "Vision-only",
+    "fusion": "Vision and Olfaction Fusion",
+    "fusion-bayes": "fusion-bayes (beyond the papers)",
+}
+
+
+def fusion_bayes_table() -> str:
+    """fusion-bayes beside 001's three methods and Table 3, from results/fusion-bayes.json."""
+    from osl_lite.experiments import FUSION_BAYES
+
+    ours = _cells("results/fusion-bayes.json")
+    lines = [
+        "| Airflow | Method | Success, paper | Success, ours | Mean time (s), paper "
+        "| Mean time (s), ours | Mean time of successes (s) | Distance (m) "
+        "| Path efficiency (median of successes) | Outcomes |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for cell in FUSION_BAYES.cells:
+        paper, s = FUSION_BAYES.paper.get(cell), ours[cell]
+        efficiency = s.get("median_path_efficiency")
+        success_time = s["mean_time_success_s"]
+        outcomes = ", ".join(f"{k} {v}" for k, v in s["outcomes"].items() if v)
+        lines.append(
+            f"| {_AIRFLOW[cell[0]]} | {_FUSION_LABEL[cell[1]]} "
+            f"| {f'{paper.successes}/{paper.trials}' if paper else '-'} "
+            f"| {_found(s)}/{s['trials']} | {f'{paper.mean_time_s:.1f}' if paper else '-'} "
+            f"| {s['mean_time_s']:.1f} | {'-' if success_time is None else f'{success_time:.1f}'} "
+            f"| {s['mean_distance_m']:.1f} | {'-' if efficiency is None else f'{efficiency:.2f}'} "
+            f"| {outcomes} |"
+        )
+    return "\n".join(lines)
+
+
+# The targets of the issue that asked for fusion-bayes.
+FUSION_BAYES_SUCCESS_PERCENT = 98
+FUSION_BAYES_TIME_CUT = 0.20  # mean search time at least 20 % below fusion's
+FUSION_BAYES_EFFICIENCY = 0.75  # median path efficiency of the successes
+
+
+def fusion_bayes_targets() -> str:
+    """The targets of fusion-bayes, answered from results/fusion-bayes.json."""
+    ours = _cells("results/fusion-bayes.json")
+    success, speed, efficiency = [], [], []
+    for scenario, airflow in _AIRFLOW.items():
+        fb, f = ours[scenario, "fusion-bayes"], ours[scenario, "fusion"]
+        word = airflow.lower()
+        rate = round(100 * fb["success_rate"])
+        short = FUSION_BAYES_SUCCESS_PERCENT - rate
+        success.append(
+            f"{word} {'yes' if short <= 0 else 'no'} ({rate}%"
+            + ("" if short <= 0 else f", {short} points short")
+            + ")"
+        )
+        cut = 1.0 - fb["mean_time_s"] / f["mean_time_s"]
+        speed.append(
+            f"{word} {'yes' if cut >= FUSION_BAYES_TIME_CUT else 'no'} "
+            f"({fb['mean_time_s']:.1f} s vs {f['mean_time_s']:.1f} s: {100 * cut:.0f} % below)"
+        )
+        e = fb["median_path_efficiency"]
+        efficiency.append(f"{word} {'yes' if e >= FUSION_BAYES_EFFICIENCY else 'no'} ({e:.2f})")
+    return "\n".join(
+        [
+            "| target | reached? |",
+            "|---|---|",
+            f"| success at least {FUSION_BAYES_SUCCESS_PERCENT} % in both airflows "
+            f"| {'; '.join(success)} |",
+            f"| mean search time at least {100 * FUSION_BAYES_TIME_CUT:.0f} % below fusion's, "
+            f"both airflows | {'; '.join(speed)} |",
+            f"| median path efficiency at least {FUSION_BAYES_EFFICIENCY} "
+            f"| {'; '.join(efficiency)} |",
+        ]
+    )
+
+
+def fusion_bayes_behaviours() -> str:
+    """Each behaviour's share of the steps (tools/behaviour_time.py), per results file in
+    results/fusion-bayes-behaviours/."""
+    files = sorted((ROOT / "results/fusion-bayes-behaviours").glob("*.json"))
+    if not files:
+        raise ValueError("results/fusion-bayes-behaviours/ holds no JSON")
+    runs = [(f.stem, json.loads(f.read_text())) for f in files]
+    names: list[str] = []
+    for _, run in runs:
+        names += [n for n in run["behaviours"] if n not in names]
+    header = " | ".join(f"{stem} ({run['found']}/{run['trials']} found)" for stem, run in runs)
+    lines = [f"| behaviour | {header} |", "|---|" + "---|" * len(runs)]
+    for name in names:
+        cells = []
+        for _, run in runs:
+            share = run["behaviours"].get(name)
+            if share is None:
+                cells.append("-")
+            else:
+                others = share["not_found"]
+                cells.append(
+                    f"{100 * share['all']:.1f} %"
+                    + ("" if others is None else f" (failures {100 * others:.1f} %)")
+                )
+        lines.append(f"| {name} | {' | '.join(cells)} |")
+    return "\n".join(lines)
+
+
 def _settings(toml_path: Path) -> str:
     """`a.b.c = value` for every value a variant's TOML file sets."""
 
@@ -575,6 +680,9 @@ GENERATORS: dict[tuple[str, str], Callable[[], str]] = {
     ("docs/results.md", "fusion-table3"): fusion_table3,
     ("docs/results.md", "fusion-targets"): fusion_targets,
     ("docs/results.md", "fusion-sensitivity"): fusion_sensitivity,
+    ("docs/fusion-bayes.md", "fusion-bayes"): fusion_bayes_table,
+    ("docs/fusion-bayes.md", "fusion-bayes-targets"): fusion_bayes_targets,
+    ("docs/fusion-bayes.md", "fusion-bayes-behaviours"): fusion_bayes_behaviours,
     ("docs/results.md", "trace-table2"): trace_table2,
     ("docs/results.md", "trace-unseen"): trace_unseen,
     ("docs/results.md", "trace-sensitivity"): trace_sensitivity,

@@ -14,7 +14,13 @@ with r the robot radius (a point closer than r to the segment lies on the disc's
 path), x_l the laser's offset behind the centre, and ahead = v (T_scan + T_step) + c: the
 distance driven before the next scan can stop it, plus a clearance. Turning on the spot
 sweeps nothing (a disc), so the row turns and the planner's row takes over again once
-the path is clear. The flag is held between scans (the laser runs at 5 Hz). Perception
+the path is clear. It turns away from what blocks the path, one way until it is clear:
+
+    turn_left = mean_j p_jy < 0     over the blocking returns, fixed when the blockage begins
+
+(the returns on the right: turn left). Chosen by the clearance of the two diagonal beams
+instead, as before, it turned the wrong way round a box corner whose top the right-hand
+beam saw past, and re-chosen on every scan it flip-flopped there (docs/fusion-bayes.md). The flag is held between scans (the laser runs at 5 Hz). Perception
 computes it for the methods that read it (the experts'); the values are moth.guard_* in
 config.py. Cost: a few numpy operations per new scan, the beam angles' cos and sin
 computed once per scan geometry.
@@ -34,7 +40,8 @@ from osl_lite.types import LaserScan
 
 
 class PathGuard:
-    """blocked = the disc's path over the next `ahead_m` meets a laser return; held between scans."""
+    """blocked = the disc's path over the next `ahead_m` meets a laser return; held between
+    scans. turn_left: the way to turn away from it (module docstring)."""
 
     def __init__(self, radius_m: float, ahead_m: float, laser_offset_x_m: float) -> None:
         self._radius_m = radius_m
@@ -46,6 +53,7 @@ class PathGuard:
 
     def reset(self) -> None:
         self.blocked = False
+        self.turn_left = False
 
     def update(self, scan: LaserScan | None) -> bool:
         """Re-evaluate on a new scan; hold the last answer otherwise."""
@@ -67,5 +75,10 @@ class PathGuard:
         px, py = px[ahead], py[ahead]
         # distance to the segment (0,0)-(ahead,0): clamp px onto [0, ahead]
         dx = px - np.clip(px, 0.0, self._ahead_m)
-        self.blocked = bool(np.any(dx * dx + py * py < self._radius_m * self._radius_m))
+        blocking = dx * dx + py * py < self._radius_m * self._radius_m
+        was_blocked = self.blocked
+        self.blocked = bool(np.any(blocking))
+        if self.blocked and not was_blocked:
+            # turn_left = mean_j p_jy < 0 over the blocking returns
+            self.turn_left = bool(py[blocking].mean() < 0.0)
         return self.blocked

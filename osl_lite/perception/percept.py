@@ -11,6 +11,8 @@ False is "nothing happening": no source near, no obstacle, no plume seen, no odo
 | at_source      | declare.source is set and |pose - source| <= declare.radius_m      |
 | obstacle_near  | any of the five beams of the latest scan < obstacle.threshold_m    |
 |                | (front read over ±front_halfwidth_deg, the others ±beam_halfwidth) |
+| obstacle_close | the front < obstacle.threshold_m, or the diagonals or sides closer |
+|                | than obstacle.close_diagonal_m / close_side_m (fusion-bayes's row) |
 | plume_visible  | a box was seen and now - its capture time <= vision_hold_s         |
 | odour_detected | now - last odour hit <= odour_hold_s (a hit this step counts)      |
 | path_blocked   | (expert senses) the robot's own path ahead meets a laser return    |
@@ -26,6 +28,8 @@ they read, computed here and nowhere else; for the other methods these fields ke
 |                     | detection event d_k                                            |
 | odour_slope_cps     | the bout detector's 0.5 s least-squares slope [counts/s]       |
 | path_blocked        | the collision guard (path_guard.py), held between scans        |
+| path_turn_left      | which way clear-path turns: away from the returns that blocked |
+|                     | the path, chosen when the blockage began, held while it lasts  |
 | air_velocity_xy_mps | the AIR's velocity [m/s]: the reading plus the robot's own     |
 |                     | ground velocity (ground_wind.py); None before a sample         |
 | air_downwind_rad    | its direction atan2(u_y, u_x); None before a sample, still air |
@@ -75,6 +79,7 @@ class Flags:
 
     at_source: bool = False
     obstacle_near: bool = False
+    obstacle_close: bool = False
     plume_visible: bool = False
     odour_detected: bool = False
     plume_contact: bool = False
@@ -144,8 +149,10 @@ class Percept:
     plume_age_s: float  # now - capture time of that box; +inf when none
     obstacle_threshold_m: float  # the thr that made obstacle_near, for Algorithm 1
     turn_beams_m: Beams  # the beams Algorithm 1 chooses its turn from (see module doc)
+    obstacle_close: bool = False  # nearer than obstacle_near's side distances (module doc)
     # the expert senses (module docstring); "nothing sensed" for the other methods
     path_blocked: bool = False
+    path_turn_left: bool = False
     odour_bout: bool = False
     odour_slope_cps: float = 0.0
     air_velocity_xy_mps: tuple[float, float] | None = None
@@ -157,6 +164,7 @@ def flags_of(percept: Percept, plan: Plan) -> Flags:
     return Flags(
         at_source=percept.at_source,
         obstacle_near=percept.obstacle_near,
+        obstacle_close=percept.obstacle_close,
         plume_visible=percept.plume_visible,
         odour_detected=percept.odour_detected,
         plume_contact=plan.plume_contact,
@@ -205,6 +213,8 @@ class Perception:
         self._obstacle_m = config.obstacle.threshold_m
         self._guard_diagonal_m = config.obstacle.guard_diagonal_m
         self._guard_side_m = config.obstacle.guard_side_m
+        self._close_diagonal_m = config.obstacle.close_diagonal_m
+        self._close_side_m = config.obstacle.close_side_m
         self._latch_turn = config.obstacle.latch_turn
         self._vision_hold_s = config.detection.vision_hold_s
         self._odour_hold_s = config.detection.odour_hold_s
@@ -225,6 +235,7 @@ class Perception:
         self._beams = NO_RETURNS
         self._turn_beams = NO_RETURNS
         self._obstacle_near = False
+        self._obstacle_close = False
         self._box: PlumeBox | None = None
         self._box_t_s = -math.inf
         self._last_hit_t_s = -math.inf
@@ -254,6 +265,11 @@ class Perception:
                 or min(b.slight_left_m, b.slight_right_m) < self._guard_diagonal_m
                 or min(b.left_m, b.right_m) < self._guard_side_m
             )
+            self._obstacle_close = (
+                b.front_m < self._obstacle_m
+                or min(b.slight_left_m, b.slight_right_m) < self._close_diagonal_m
+                or min(b.left_m, b.right_m) < self._close_side_m
+            )
 
         vision = frame.vision
         if vision is not None and vision.box is not None and vision.t_s >= self._box_t_s:
@@ -270,7 +286,7 @@ class Perception:
             dy_m = pose.y_m - self._source_xy_m[1]
             # |p - s|^2 <= r^2
             at_source = dx_m * dx_m + dy_m * dy_m <= self._radius_sq_m2
-        path_blocked = odour_bout = False
+        path_blocked = odour_bout = path_turn_left = False
         odour_slope_cps = 0.0
         air_velocity_xy_mps: tuple[float, float] | None = None
         air_downwind_rad: float | None = None
@@ -279,6 +295,7 @@ class Perception:
             odour_bout = expert.bouts.update(t_s, frame.mq3_adc)
             odour_slope_cps = expert.bouts.slope_cps
             path_blocked = expert.guard.update(frame.laser)
+            path_turn_left = expert.guard.turn_left
             speed_mps = None if wind is None else wind.speed_mps
             expert.air.update(t_s, pose, speed_mps, sample_downwind_rad)
             air_velocity_xy_mps = expert.air.velocity_mps
@@ -290,6 +307,7 @@ class Perception:
             pose=pose,
             at_source=at_source,
             obstacle_near=self._obstacle_near,
+            obstacle_close=self._obstacle_close,
             plume_visible=self._box is not None and plume_age_s <= self._vision_hold_s,
             odour_detected=t_s - self._last_hit_t_s <= self._odour_hold_s,
             downwind_rad=self._downwind_rad,
@@ -304,6 +322,7 @@ class Perception:
             obstacle_threshold_m=self._obstacle_m,
             turn_beams_m=self._turn_beams,
             path_blocked=path_blocked,
+            path_turn_left=path_turn_left,
             odour_bout=odour_bout,
             odour_slope_cps=odour_slope_cps,
             air_velocity_xy_mps=air_velocity_xy_mps,

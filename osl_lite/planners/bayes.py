@@ -19,12 +19,17 @@ its margin, as moth's waypoints are (search_area.py: the robot's disc cannot rea
 within its radius of a wall, and the guard would turn it away before). The map is the
 fixed-point grid of source_grid.py; `grid_class` can name the float64 reference instead
 (tests, bench).
+
+`map_sweep` (fusion-bayes's planner, `map_guided`) steers find-plume's sweep by the map
+instead of by the walls alone: map_sweep.py chooses its side and tilt at each update from
+the probability of the cells not yet explored.
 """
 
 from __future__ import annotations
 
 from osl_lite.config import ControllerConfig
 from osl_lite.perception.percept import Percept, Plan
+from osl_lite.planners.map_sweep import MapSweep
 from osl_lite.planners.search_area import clip_to_area
 from osl_lite.planners.source_grid import FixedSourceGrid, FloatSourceGrid, GridSpec
 from osl_lite.planners.sweep import Sweep
@@ -39,13 +44,23 @@ class BayesPlanner:
         self,
         config: ControllerConfig,
         grid_class: type[FixedSourceGrid | FloatSourceGrid] = FixedSourceGrid,
+        map_sweep: bool = False,
     ) -> None:
         self._period_s = config.bayes.period_s
         self._confident = config.bayes.confident_factor
         self._use_bouts = config.bayes.bout_events
         self._area = config.area
         self.grid = grid_class(GridSpec.from_config(config.bayes, config.area))
-        self._sweep = Sweep(config.area, config.bayes.sweep_upwind_deg)
+        self._sweep: Sweep | MapSweep = (
+            MapSweep(
+                self.grid,
+                config.area,
+                config.bayes.sweep_upwind_deg,
+                config.bayes.explored_radius_m,
+            )
+            if map_sweep
+            else Sweep(config.area, config.bayes.sweep_upwind_deg)
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -87,9 +102,18 @@ class BayesPlanner:
                 self.grid.max_probability() * self.grid.spec.cells >= self._confident
             )
             self._estimate_xy_m = clip_to_area(*self.grid.argmax_xy(), self._area)
+            if isinstance(self._sweep, MapSweep):
+                self._sweep.mark_explored(pose)
+                if percept.air_downwind_rad is not None:
+                    self._sweep.choose(pose, percept.air_downwind_rad)
         phi = percept.air_downwind_rad
         return Plan(
             source_estimated=self._estimated,
             sweep_heading_rad=None if phi is None else self._sweep.heading(pose, phi),
             estimate_xy_m=self._estimate_xy_m,
         )
+
+
+def map_guided(config: ControllerConfig) -> BayesPlanner:
+    """fusion-bayes's planner: the Bayesian map, with find-plume's sweep steered by it."""
+    return BayesPlanner(config, map_sweep=True)
