@@ -10,6 +10,7 @@ exit status 130.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import re
@@ -151,13 +152,57 @@ def _add_trials_options(p: argparse.ArgumentParser, required: bool) -> None:
         default=None if required else 100,
         help=f"number of trials{'' if required else ' per cell'} (1..{MAX_TRIALS})",
     )
+    _add_run_options(p)
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    """Where the trials run (--workers, --executor, --address) and --quiet."""
     p.add_argument(
         "--workers",
         type=_bounded_int(1, _max_workers()),
         default=None,
-        help=f"processes (1..{_max_workers()}; default: all cores)",
+        help=f"processes of the local executor (1..{_max_workers()}; default: all cores)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    p.add_argument(
+        "--executor",
+        choices=("local", "ray"),
+        default="local",
+        help="local: this machine's worker processes (the default); ray: each trial a Ray "
+        "task, on a local Ray or the cluster at --address (pip install 'osl-lite[cluster]')",
+    )
+    p.add_argument(
+        "--address",
+        metavar="HOST:PORT",
+        help="with --executor ray: the Ray cluster's address (default: start a local Ray)",
+    )
+
+
+def _executor(args: argparse.Namespace, connect: bool = True):
+    """The trial executor the options name, with `connect` its Ray joined or started: a
+    missing Ray or an unreachable cluster is a usage error here, before any trial."""
+    if args.executor == "local":
+        if args.address is not None:
+            raise UsageError("--address needs --executor ray")
+        from osl_lite.trials import LocalExecutor
+
+        return LocalExecutor(args.workers)
+    if args.workers is not None:
+        raise UsageError(
+            "--workers is the local executor's: with --executor ray each trial is a task "
+            "on one of the Ray cluster's CPUs"
+        )
+    if args.address is not None and not args.address.strip():
+        raise UsageError("--address: expected the Ray cluster's HOST:PORT, got ''")
+    from osl_lite.cluster import ClusterError, RayExecutor
+
+    try:
+        executor = RayExecutor(args.address)
+        if connect:
+            executor.connect()
+    except ClusterError as exc:
+        raise UsageError(f"--executor ray: {exc}") from None
+    return executor
 
 
 def _command(sub: Any, name: str, text: str) -> argparse.ArgumentParser:
@@ -196,6 +241,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", type=Path, help="TOML file with [controller.*] / [scenario.*]")
     p.add_argument("--json", type=Path, help="write all summaries here")
     _add_sim_camera(p)
+
+    p = _command(sub, "sweep", "a grid of scenarios x methods x overrides, resumable")
+    p.add_argument("grid", type=Path, metavar="GRID.toml", help="the grid file (docs/sweeps.md)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="folder of the cells' JSON and summary.json; a cell already there is not run again",
+    )
+    _add_run_options(p)
 
     _command(sub, "scenarios", "list the scenarios")
     _command(sub, "methods", "list the methods")
@@ -493,18 +549,20 @@ def cmd_trials(args: argparse.Namespace) -> int:
     if args.logs:
         check_writable_dir(args.logs, "--logs")
         args.logs.mkdir(parents=True, exist_ok=True)
+    executor = _executor(args)
     counter = _TrialCounter(args.trials, f"{scenario.id} / {args.method}", args.quiet)
     try:
-        results = run_trials(
-            scenario,
-            args.method,
-            config,
-            args.trials,
-            args.seed,
-            args.workers,
-            None if args.logs is None else str(args.logs),
-            on_result=counter,
-        )
+        with contextlib.closing(executor):
+            results = run_trials(
+                scenario,
+                args.method,
+                config,
+                args.trials,
+                args.seed,
+                logs_dir=None if args.logs is None else str(args.logs),
+                on_result=counter,
+                executor=executor,
+            )
     except KeyboardInterrupt:
         raise _interrupted(counter, args.logs) from None
     counter.progress.close()
@@ -537,15 +595,23 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         cells.append((scenario, method, controller_config_for(scenario, config_file.controller)))
     if args.json:
         check_writable_file(args.json, "--json")
+    executor = _executor(args)
     counter = _TrialCounter(len(cells) * args.trials, experiment.id, args.quiet)
     summaries = []
     try:
-        for number, (scenario, method, config) in enumerate(cells, 1):
-            counter.start_cell(f"cell {number}/{len(cells)} {scenario.id} / {method}")
-            results = run_trials(
-                scenario, method, config, args.trials, args.seed, args.workers, on_result=counter
-            )
-            summaries.append(summarise(scenario, method, results, config.motion))
+        with contextlib.closing(executor):
+            for number, (scenario, method, config) in enumerate(cells, 1):
+                counter.start_cell(f"cell {number}/{len(cells)} {scenario.id} / {method}")
+                results = run_trials(
+                    scenario,
+                    method,
+                    config,
+                    args.trials,
+                    args.seed,
+                    on_result=counter,
+                    executor=executor,
+                )
+                summaries.append(summarise(scenario, method, results, config.motion))
     except KeyboardInterrupt:
         raise _interrupted(counter) from None
     counter.progress.close()
@@ -563,6 +629,47 @@ def cmd_experiment(args: argparse.Namespace) -> int:
             },
         )
         print(f"wrote {args.json}")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from osl_lite.sweep.grid import check_cells, read_grid
+    from osl_lite.sweep.run import SUMMARY_NAME, plan, run_sweep, summary_table
+
+    grid = read_grid(args.grid)
+    cells = check_cells(grid)  # every cell's scenario and controller, before any trial
+    for scenario in {id(c.scenario): c.scenario for c in cells}.values():
+        _check_rendered(scenario)
+    planned = plan(cells, args.out)  # the cells already done, and a folder that is not ours
+    to_run = [p for p in planned if p.done is None]
+    executor = _executor(args, connect=bool(to_run))
+    counter = _TrialCounter(len(to_run) * grid.trials, "sweep", args.quiet)
+    cell_of = {id(p.checked): n for n, p in enumerate(to_run, 1)}
+
+    def on_cell(_: int, checked) -> None:
+        cell = checked.cell
+        point = ", ".join(f"{k} = {v}" for k, v in cell.point.items())
+        counter.start_cell(
+            f"cell {cell_of[id(checked)]}/{len(to_run)} {cell.scenario_id} / {cell.method}"
+            + (f" / {point}" if point else "")
+        )
+
+    try:
+        with contextlib.closing(executor):
+            summary = run_sweep(grid, planned, args.out, executor, on_cell, on_result=counter)
+    except KeyboardInterrupt:
+        counter.progress.close()
+        finished = sum(1 for p in to_run if (args.out / p.checked.cell.file_name).exists())
+        raise Interrupted(
+            f"interrupted after {counter.done} trials: {finished} of {len(to_run)} cells "
+            f"to run are written in {args.out}; the same command resumes"
+        ) from None
+    counter.progress.close()
+    print(summary_table(grid, summary))
+    print(
+        f"{len(planned)} cells: {len(to_run)} run, {len(planned) - len(to_run)} already in "
+        f"{args.out}; wrote {args.out / SUMMARY_NAME}"
+    )
     return 0
 
 
@@ -811,11 +918,13 @@ def cmd_demos(args: argparse.Namespace) -> int:
     check_writable_file(args.out, "--out")
     if args.trials < len(TRAIN_SCENARIOS):
         raise UsageError(f"--trials must be at least {len(TRAIN_SCENARIOS)} (one per scenario)")
+    executor = _executor(args)
     counter = _TrialCounter(args.trials, f"demos / {args.expert}", args.quiet)
     try:
-        provenance = record(
-            args.expert, args.trials, args.out, args.seed, workers=args.workers, on_result=counter
-        )
+        with contextlib.closing(executor):
+            provenance = record(
+                args.expert, args.trials, args.out, args.seed, on_result=counter, executor=executor
+            )
     except KeyboardInterrupt:
         raise _interrupted(counter) from None
     counter.progress.close()
@@ -836,6 +945,7 @@ COMMANDS = {
     "sim": cmd_sim,
     "trials": cmd_trials,
     "experiment": cmd_experiment,
+    "sweep": cmd_sweep,
     "scenarios": cmd_scenarios,
     "methods": cmd_methods,
     "bench": cmd_bench,
@@ -857,6 +967,7 @@ class Interrupted(Exception):
 
 
 def main(argv: list[str] | None = None) -> int:
+    from osl_lite.cluster import ClusterError
     from osl_lite.outputs import OutputError
     from osl_lite.params import ConfigError
     from osl_lite.policy.contract import ContractError
@@ -868,7 +979,7 @@ def main(argv: list[str] | None = None) -> int:
         except SystemExit as exc:  # --help printed its text
             return exc.code if isinstance(exc.code, int) else EXIT_USAGE
         return COMMANDS[args.command](args)
-    except (UsageError, ConfigError, OutputError, ContractError) as exc:
+    except (UsageError, ConfigError, OutputError, ContractError, ClusterError) as exc:
         print(f"osl-lite: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except TrialFailed as exc:

@@ -10,12 +10,18 @@ as workers ask for them, never as a list. Each trial's step log (`logs_dir`) is 
 under a temporary name and renamed when the trial ends, so a reader never sees half a
 log. Ctrl-C terminates the worker pool at once (the workers ignore SIGINT: the parent
 decides) and re-raises KeyboardInterrupt.
+
+Where the trials run is a `TrialExecutor`: `LocalExecutor` is this machine's own worker
+pool (the default), `osl_lite.cluster.RayExecutor` runs the same jobs as Ray tasks. Every
+trial is deterministic given its scenario, method, configuration, seed and start, so the
+results are the same wherever it ran.
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
+import json
 import math
 import multiprocessing
 import multiprocessing.connection
@@ -25,7 +31,7 @@ import statistics
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from osl_lite.arbiter import METHOD_TABLES
 from osl_lite.config import ControllerConfig, Motion
@@ -194,6 +200,50 @@ def _checked_trial(
         ) from None
 
 
+# What every trial of a run shares: (scenario, method, config, logs_dir, log_factory).
+TrialSetup = tuple[Scenario, str, ControllerConfig, str | None, Callable[[str], Any]]
+
+
+class TrialExecutor(Protocol):
+    """Where a run's trials execute.
+
+    `run` yields (index, result) of every job, in completion order, and takes jobs from
+    `jobs` only as fast as it starts them; a failed trial raises TrialFailed with its one
+    line. Closing the iterator (an exception in the caller: Ctrl-C, a failed trial) stops
+    every trial still running at once. `close` gives back what `run` started."""
+
+    def run(
+        self, setup: TrialSetup, jobs: Iterator[tuple[int, int, int]], trials: int
+    ) -> Iterator[tuple[int, TrialResult]]: ...
+
+    def close(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class LocalExecutor:
+    """This machine: `workers` processes (None: one per core, never more than the
+    trials), or the trials in this process when one is all there is."""
+
+    workers: int | None = None
+
+    def run(
+        self, setup: TrialSetup, jobs: Iterator[tuple[int, int, int]], trials: int
+    ) -> Iterator[tuple[int, TrialResult]]:
+        workers = min(self.workers or os.cpu_count() or 1, trials)
+        if workers > 1:
+            yield from _run_in_workers(setup, jobs, workers)
+            return
+        scenario, method, config, logs_dir, log_factory = setup
+        for index, seed, start in jobs:
+            yield (
+                index,
+                _checked_trial(scenario, method, config, seed, start, logs_dir, log_factory),
+            )
+
+    def close(self) -> None:
+        """Nothing outlives `run` here: its worker processes end with it."""
+
+
 def run_trials(
     scenario: Scenario,
     method: str,
@@ -204,30 +254,25 @@ def run_trials(
     logs_dir: str | None = None,
     on_result: Callable[[TrialResult], None] | None = None,
     log_factory: Callable[[str], Any] = StepLog,
+    executor: TrialExecutor | None = None,
 ) -> list[TrialResult]:
-    """Run `trials` searches over the scenario's starts, on `workers` processes, in trial
-    order; with `logs_dir`, each trial's step log is kept there as seedNNNN-startK.csv.
-    `on_result` is called with each result as it arrives (in completion order);
-    `log_factory` (picklable) makes each trial's log in place of the StepLog CSV."""
+    """Run `trials` searches over the scenario's starts, on `executor` (default: this
+    machine's `workers` processes), in trial order; with `logs_dir`, each trial's step log
+    is kept there as seedNNNN-startK.csv. `on_result` is called with each result as it
+    arrives (in completion order); `log_factory` (picklable) makes each trial's log in
+    place of the StepLog CSV."""
     if not 1 <= trials <= MAX_TRIALS:
         raise ValueError(f"trials must be in 1..{MAX_TRIALS}, got {trials}")
     if base_seed < 0:
         raise ValueError(f"the seed must be a non-negative integer, got {base_seed}")
+    if executor is not None and workers is not None:
+        raise ValueError("workers is the local executor's: give LocalExecutor(workers)")
     jobs = trial_jobs(trials, base_seed, len(scenario.starts))
     results: list[TrialResult | None] = [None] * trials
-    workers = min(workers or os.cpu_count() or 1, trials)
-    if workers == 1:
-        for index, seed, start in jobs:
-            results[index] = _checked_trial(
-                scenario, method, config, seed, start, logs_dir, log_factory
-            )
-            if on_result is not None:
-                on_result(results[index])
-        return results  # type: ignore[return-value]
-    # closing(): an exception here (Ctrl-C in on_result) reaches the workers at once
-    with contextlib.closing(
-        _run_in_workers((scenario, method, config, logs_dir, log_factory), jobs, workers)
-    ) as done:
+    setup = (scenario, method, config, logs_dir, log_factory)
+    running = (executor or LocalExecutor(workers)).run(setup, jobs, trials)
+    # closing(): an exception here (Ctrl-C in on_result) reaches the running trials at once
+    with contextlib.closing(running) as done:
         for index, result in done:
             results[index] = result
             if on_result is not None:
@@ -383,23 +428,35 @@ def _std(values: list[float]) -> float:
     return round(statistics.stdev(values), 3) if len(values) >= 2 else 0.0
 
 
-def table3_rows(summaries: list[dict[str, Any]]) -> str:
-    """Summaries in the layout of 001 Table 3 (a Markdown table)."""
+def table3_rows(
+    summaries: list[dict[str, Any]], columns: dict[str, list[Any]] | None = None
+) -> str:
+    """Summaries in the layout of 001 Table 3 (a Markdown table); `columns` adds columns
+    after Method, each a header and one value per summary (a sweep's grid keys)."""
+    columns = columns or {}
+    headers = "".join(f" {name} |" for name in columns)
     lines = [
-        "| Scenario | Method | Success Rate | Avg. Search Time (s) | Avg. Time of Successes (s) "
-        "| Avg. Travelled Distance (m) | Path efficiency, median of successes | Outcomes |",
-        "|---|---|---|---|---|---|---|---|",
+        f"| Scenario | Method |{headers} Success Rate | Avg. Search Time (s) "
+        "| Avg. Time of Successes (s) | Avg. Travelled Distance (m) "
+        "| Path efficiency, median of successes | Outcomes |",
+        "|---|---|" + "---|" * len(columns) + "---|---|---|---|---|---|",
     ]
-    for s in summaries:
+    for i, s in enumerate(summaries):
         found = s["outcomes"].get("found", 0)
         success_time = s["mean_time_success_s"]
         efficiency = s.get("median_path_efficiency")
         outcome_text = ", ".join(f"{k} {v}" for k, v in s["outcomes"].items() if v)
+        extra = "".join(f" {_column_text(values[i])} |" for values in columns.values())
         lines.append(
-            f"| {s['scenario']} | {s['method']} | {found}/{s['trials']} "
+            f"| {s['scenario']} | {s['method']} |{extra} {found}/{s['trials']} "
             f"({100 * s['success_rate']:.0f} %) | {s['mean_time_s']:.1f} | "
             f"{'-' if success_time is None else f'{success_time:.1f}'} | "
             f"{s['mean_distance_m']:.1f} | {'-' if efficiency is None else f'{efficiency:.2f}'} "
             f"| {outcome_text} |"
         )
     return "\n".join(lines)
+
+
+def _column_text(value: Any) -> str:
+    """A value as its TOML file wrote it: a string bare, anything else as JSON."""
+    return value if isinstance(value, str) else json.dumps(value)

@@ -282,3 +282,20 @@ def test_a_wrong_toml_block_is_reported(tmp_path, monkeypatch):
     problems = []
     check_docs.check_toml_blocks(problems)
     assert len(problems) == 1 and "controller.motion.cruise_mps" in problems[0]
+
+
+def test_a_wrong_grid_file_block_is_reported(tmp_path, monkeypatch):
+    """A block with a [sweep] table is checked as a sweep's grid file, every cell."""
+    grid = '[sweep]\nscenarios = ["fusion-laminar-v1"]\nmethods = ["bayes"]\ntrials = 1\n'
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "README.md").write_text(f"```toml\n{grid}```\n")
+    (tmp_path / "docs" / "a.md").write_text(
+        f'```toml\n{grid}[grid]\n"controller.bayes.cell_m" = [0.1, 9.0]\n```\n'
+    )
+    monkeypatch.setattr(check_docs, "README", tmp_path / "README.md")
+    monkeypatch.setattr(check_docs, "DOCS", tmp_path / "docs")
+    monkeypatch.setattr(check_docs, "ROOT", tmp_path)
+    problems = []
+    check_docs.check_toml_blocks(problems)
+    assert len(problems) == 1 and problems[0].startswith("docs/a.md:1: ")
+    assert "controller.bayes.cell_m = 9.0 is out of range" in problems[0]

@@ -43,6 +43,7 @@ ONLY_FROM: tuple[tuple[str, frozenset[str], str], ...] = (
         "pixels are read, detected, rendered and streamed in these modules only",
     ),
     ("picamera2", frozenset({"osl_lite.hw.camera"}), "the Pi camera stack is the camera's"),
+    ("ray", frozenset({"osl_lite.cluster"}), "one module alone imports ray (the cluster extra)"),
 )
 
 

@@ -21,7 +21,8 @@ the results would write now. Besides, it checks:
   `--option` after it is one of that subcommand's options, and a lower-case `--scenario`,
   `--method` or experiment name is one that exists;
 - README.md shows the two set-up commands exactly, and .ci/run runs the test command's steps;
-- every ```toml block is a valid `--config` file (the CLI's own loaders);
+- every ```toml block is a valid `--config` file (the CLI's own loaders), or, with a
+  [sweep] table, a valid sweep grid file, every cell checked (osl_lite/sweep/grid.py);
 - every backticked `controller.*`, `robot.*` or `scenario.*` key is one a --config file
   may set;
 - every "`a` and `b` columns" names columns of the step log (`osl_lite.steplog.COLUMNS`).
@@ -49,7 +50,16 @@ README = ROOT / "README.md"
 DOCS = ROOT / "docs"
 
 # A backticked token whose first segment is one of these is a path that must exist.
-REPO_ROOTS = ("osl_lite", "tools", "tests", "results", "docs", "firmware_protocol", ".ci")
+REPO_ROOTS = (
+    "osl_lite",
+    "tools",
+    "tests",
+    "results",
+    "docs",
+    "examples",
+    "firmware_protocol",
+    ".ci",
+)
 
 BEGIN = re.compile(r"<!-- begin generated: ([\w-]+) \(python tools/check_docs\.py --write\) -->")
 END = "<!-- end generated: {name} -->"
@@ -855,6 +865,7 @@ def check_toml_blocks(problems: list[str]) -> None:
     from osl_lite.config import ConfigError, load_controller_config, split_sections
     from osl_lite.hw.params import RobotIoParams
     from osl_lite.params import override
+    from osl_lite.sweep.grid import check_cells, parse_grid
     from osl_lite.trials import resolve_scenario
 
     for document in documents():
@@ -868,6 +879,10 @@ def check_toml_blocks(problems: list[str]) -> None:
             elif fence and block is not None:
                 try:
                     data = tomllib.loads("\n".join(block))
+                    if "sweep" in data:
+                        check_cells(parse_grid(data))
+                        block = None
+                        continue
                     robot = data.pop("robot", {})
                     controller, scenario = split_sections(data)
                     load_controller_config(controller)

@@ -1,7 +1,7 @@
 """Expert demonstrations (000 section III.B.2): S and C at every step of the experts' trials.
 
 Each expert (`moth`, `bayes`) runs on the training scenarios through the trial runner
-(`trials.run_trials`, all cores), trial i of a scenario from its start i mod n (the starts
+(`trials.run_trials`, on its executor: all cores by default, or Ray tasks), trial i of a scenario from its start i mod n (the starts
 were drawn at random downwind, sim/scenarios.py) with seed base_seed + i. The trial runner's
 per-trial log is replaced by a `DemoRecorder`, which writes the state S (policy/state.py)
 and the expert's command C of every step, in full precision; `collect` then gathers the
@@ -46,7 +46,13 @@ from osl_lite.policy.state import (
     command_of,
 )
 from osl_lite.sim.scenarios import get_scenario
-from osl_lite.trials import controller_config_for, log_name, run_trials
+from osl_lite.trials import (
+    LocalExecutor,
+    TrialExecutor,
+    controller_config_for,
+    log_name,
+    run_trials,
+)
 
 EXPERTS: tuple[str, ...] = ("moth", "bayes")
 TRAIN_SCENARIOS: tuple[str, ...] = ("trace-train-a-v1", "trace-train-b-v1", "trace-train-c-v1")
@@ -126,13 +132,18 @@ def record(
     scenarios: tuple[str, ...] = TRAIN_SCENARIOS,
     workers: int | None = None,
     on_result: Callable[[Any], None] | None = None,
+    executor: TrialExecutor | None = None,
 ) -> dict[str, Any]:
-    """Run `trials` demonstrations of `expert` over `scenarios` and write the dataset to
-    `out_path`; returns its provenance."""
+    """Run `trials` demonstrations of `expert` over `scenarios` on `executor` (default:
+    this machine's `workers` processes) and write the dataset to `out_path`; returns its
+    provenance."""
     if expert not in EXPERTS:
         raise ValueError(f"unknown expert {expert!r}: valid are {', '.join(EXPERTS)}")
     if trials < len(scenarios):
         raise ValueError(f"at least one trial per scenario ({len(scenarios)}), got {trials}")
+    if executor is not None and workers is not None:
+        raise ValueError("workers is the local executor's: give LocalExecutor(workers)")
+    executor = executor or LocalExecutor(workers)
     states, commands, ids, trial_index, outcomes, seeds, plumes = [], [], [], [], [], [], {}
     with tempfile.TemporaryDirectory(prefix=".demos-", dir=out_path.parent) as tmp:
         for scenario_id, count in zip(scenarios, split_trials(trials, scenarios), strict=True):
@@ -146,10 +157,10 @@ def record(
                 config,
                 count,
                 base_seed=base_seed,
-                workers=workers,
                 logs_dir=str(logs),
                 on_result=on_result,
                 log_factory=RecorderFactory(config.motion),
+                executor=executor,
             )
             plumes[scenario_id] = dataclasses.asdict(scenario.plume)
             for result in results:
