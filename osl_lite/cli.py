@@ -644,14 +644,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     to_run = [p for p in planned if p.done is None]
     executor = _executor(args, connect=bool(to_run))
     counter = _TrialCounter(len(to_run) * grid.trials, "sweep", args.quiet)
-    cell_of = {id(p.checked): n for n, p in enumerate(to_run, 1)}
+    started = 0
 
-    def on_cell(_: int, checked) -> None:
+    def on_cell(checked) -> None:
+        nonlocal started
+        started += 1
         cell = checked.cell
-        point = ", ".join(f"{k} = {v}" for k, v in cell.point.items())
+        point = "".join(f" / {k} = {v}" for k, v in cell.point.items())
         counter.start_cell(
-            f"cell {cell_of[id(checked)]}/{len(to_run)} {cell.scenario_id} / {cell.method}"
-            + (f" / {point}" if point else "")
+            f"cell {started}/{len(to_run)} {cell.scenario_id} / {cell.method}{point}"
         )
 
     try:

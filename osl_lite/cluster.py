@@ -121,7 +121,7 @@ class RayExecutor:
         ray = self._ray
         if not ray.is_initialized():
             options: dict[str, Any] = {"logging_level": logging.WARNING}
-            if self.address is None:  # a cluster's own settings are not the driver's
+            if self.address is None:  # the settings of a Ray this process starts
                 options |= {"address": "local", "include_dashboard": False}
             else:
                 _check_reachable(self.address)

@@ -1,6 +1,7 @@
 """Sweeps: the grid file and its refusals, the product of cells, resuming, summary.json,
 the command's exit statuses, and the Ray executor against the local pool."""
 
+import io
 import json
 import re
 import sys
@@ -300,6 +301,29 @@ def test_a_rerun_runs_only_the_cells_whose_file_is_missing(capsys, tmp_path, cou
     assert {p.name: p.read_bytes() for p in out.iterdir()} == kept  # the same results
     counted.clear()
     assert main(argv) == 0 and counted == []
+
+
+class FakeTerminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_the_progress_line_names_the_cells_to_run(capsys, monkeypatch, tmp_path):
+    monkeypatch.setenv("COLUMNS", "200")  # the whole line, whatever runs the tests
+    out = tmp_path / "out"
+    argv = ["sweep", write(tmp_path), "--out", str(out), "--workers", "1"]
+    for expected in (
+        ["cell 1/2 fusion-laminar-v1 / bayes / controller.bayes.cell_m = 0.1", "4/4 100%"],
+        ["cell 1/1 fusion-laminar-v1 / bayes / controller.bayes.cell_m = 0.2", "2/2 100%"],
+    ):
+        terminal = FakeTerminal()
+        monkeypatch.setattr("sys.stderr", terminal)
+        assert main(argv) == 0
+        assert all(text in terminal.getvalue() for text in expected), terminal.getvalue()
+        (out / json.loads((out / SUMMARY_NAME).read_text())["cells"][1]["file"]).unlink()
+    terminal = FakeTerminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    assert main([*argv, "--quiet"]) == 0 and terminal.getvalue() == ""
 
 
 def test_a_changed_grid_runs_new_cells_and_leaves_the_old_files(capsys, tmp_path, counted):

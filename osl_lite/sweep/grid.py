@@ -38,9 +38,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from osl_lite.arbiter import METHODS
 from osl_lite.config import ControllerConfig, read_toml, split_config
 from osl_lite.params import ConfigError, key_text, show
-from osl_lite.sim.scenarios import Scenario
+from osl_lite.sim.scenarios import SCENARIOS, Scenario
 from osl_lite.trials import MAX_TRIALS, controller_config_for, resolve_scenario
 
 SECTIONS: tuple[str, ...] = ("sweep", "grid", "controller", "scenario")
@@ -148,8 +149,8 @@ def parse_grid(data: dict[str, Any]) -> Grid:
         if key not in SWEEP_KEYS:
             valid = ", ".join(sorted(SWEEP_KEYS))
             raise ConfigError(f"unknown key 'sweep.{key_text(key)}': valid keys here are {valid}")
-    scenarios = _names(sweep, "scenarios", _scenario_ids())
-    methods = _names(sweep, "methods", _method_names())
+    scenarios = _names(sweep, "scenarios", tuple(SCENARIOS))
+    methods = _names(sweep, "methods", tuple(METHODS))
     trials = _integer(sweep, "trials", 1, MAX_TRIALS)
     seed = _integer(sweep, "seed", 0, None, default=0)
     # the fixed tables: split_config's shape checks and its keys a file may not set
@@ -279,15 +280,3 @@ def _integer(
     if value < lo or (hi is not None and value > hi):
         raise ConfigError(f"sweep.{key} = {value} is out of range: expected {valid}")
     return value
-
-
-def _scenario_ids() -> tuple[str, ...]:
-    from osl_lite.sim.scenarios import SCENARIOS
-
-    return tuple(SCENARIOS)
-
-
-def _method_names() -> tuple[str, ...]:
-    from osl_lite.arbiter import METHODS
-
-    return tuple(METHODS)

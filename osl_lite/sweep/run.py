@@ -94,20 +94,20 @@ def run_sweep(
     planned: list[PlannedCell],
     out_dir: Path,
     executor: trials.TrialExecutor,
-    on_cell: Callable[[int, CheckedCell], None] | None = None,
+    on_cell: Callable[[CheckedCell], None] | None = None,
     on_result: Callable[[trials.TrialResult], None] | None = None,
 ) -> dict[str, Any]:
     """Run every cell not done, in order, writing each cell's JSON when it is whole, then
-    summary.json; returns the summary. `on_cell(number, cell)` is called as a cell starts
-    (number counts from 1 over all cells), `on_result` with each trial's result."""
+    summary.json; returns the summary. `on_cell(cell)` is called as a cell starts,
+    `on_result` with each trial's result."""
     results = []
-    for number, item in enumerate(planned, 1):
+    for item in planned:
         if item.done is not None:
             results.append(item.done)
             continue
         checked, cell = item.checked, item.checked.cell
         if on_cell is not None:
-            on_cell(number, checked)
+            on_cell(checked)
         rows = trials.run_trials(
             checked.scenario,
             cell.method,
