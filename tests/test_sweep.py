@@ -4,6 +4,7 @@ the command's exit statuses, and the Ray executor against the local pool."""
 import io
 import json
 import re
+import subprocess
 import sys
 import tomllib
 from pathlib import Path
@@ -438,30 +439,21 @@ def test_a_config_error_names_the_grid_key_not_a_python_error():
 
 
 # ------------------------------------------------------------------------------ with Ray
-@pytest.fixture(scope="module")
-def local_ray():
-    ray = pytest.importorskip("ray")
-    ray.init(num_cpus=2, include_dashboard=False, logging_level="warning")
-    yield ray
-    ray.shutdown()
-
-
-def test_ray_tasks_give_the_local_pools_results_and_demonstrations(local_ray, tmp_path):
+def test_ray_tasks_give_the_local_pools_results_and_demonstrations(tmp_path):
     """The same jobs on both executors: the same per-trial results, and the same
-    demonstrations file byte for byte (its step logs come back from the tasks)."""
-    from osl_lite.cluster import RayExecutor
-
-    demos = osl_lite.policy.demos
-
-    scenario = osl_lite.trials.resolve_scenario("fusion-laminar-v1", {"time_limit_s": 20.0})
-    config = osl_lite.trials.controller_config_for(scenario, {})
-    ray_executor = RayExecutor()
-    on_ray = osl_lite.trials.run_trials(scenario, "bayes", config, 6, 11, executor=ray_executor)
-    local = osl_lite.trials.run_trials(scenario, "bayes", config, 6, 11, workers=2)
-    assert on_ray == local
-    assert [r.seed for r in on_ray] == list(range(11, 17))
-    demos.record("moth", 3, tmp_path / "ray.npz", base_seed=4, executor=ray_executor)
-    demos.record("moth", 3, tmp_path / "local.npz", base_seed=4, workers=1)
+    demonstrations file byte for byte (its step logs come back from the tasks). In a
+    process of its own at nice 10 (tests/ray_executor_check.py): starting Ray is a burst
+    of processes that would otherwise slow the wall-clock tests beside it."""
+    pytest.importorskip("ray")
+    run = subprocess.run(
+        [sys.executable, str(ROOT / "tests" / "ray_executor_check.py"), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=180,  # generous: only a bound on a hung Ray
+    )
+    assert run.returncode == 0, run.stderr
+    rows = json.loads(run.stdout.splitlines()[-1])
+    assert rows["ray"] == rows["local"]
+    assert [(r["seed"], r["start"]) for r in rows["ray"]] == [(11 + i, i % 5) for i in range(6)]
     assert (tmp_path / "ray.npz").read_bytes() == (tmp_path / "local.npz").read_bytes()
-    ray_executor.close()
-    assert local_ray.is_initialized()  # a Ray the caller started is the caller's to stop
+    assert rows["left_up"]  # a Ray the caller started is the caller's to stop
