@@ -43,6 +43,12 @@ ONLY_FROM: tuple[tuple[str, frozenset[str], str], ...] = (
         "pixels are read, detected, rendered and streamed in these modules only",
     ),
     ("picamera2", frozenset({"osl_lite.hw.camera"}), "the Pi camera stack is the camera's"),
+    (
+        "onnx",
+        frozenset({"osl_lite.bench.yolov8n_graph"}),
+        "the runtime reads ONNX files without the onnx package (a dev extra); only the "
+        "bench's graph builder writes one",
+    ),
 )
 
 
@@ -118,10 +124,12 @@ def test_no_forbidden_arrow():
     assert violations() == []
 
 
-def test_pyserial_is_imported_where_the_rule_allows():
+def test_pyserial_and_onnx_are_imported_where_the_rules_allow():
     # the ONLY_FROM rule is not vacuous: transport really imports serial
     transport = PACKAGE / "hw" / "transport.py"
     assert "serial" in {target for target, _ in imports_of(transport)}
+    builder = PACKAGE / "bench" / "yolov8n_graph.py"
+    assert "onnx" in {target for target, _ in imports_of(builder)}
 
 
 @pytest.mark.parametrize(

@@ -502,10 +502,15 @@ def bench_detector() -> str:
     ]
     for entry in _load("results/bench.json")["detector"]:
         h, w = entry["input_size"]
-        target = "p99 <= 15 ms" if entry["threads"] == 1 else "-"
+        shipped = entry["model"].endswith(".onnx")  # the YOLOv8n-sized entries have no target
+        target = "p99 <= 15 ms" if shipped and entry["threads"] == 1 else "-"
+        measured = (
+            f"skipped: {entry['skipped']}"
+            if "skipped" in entry
+            else _p(entry["detect_ms"], ("p50", "p99"), "ms", 2)
+        )
         rows.append(
-            f"| `{entry['model']}` | {h} x {w} | {entry['threads']} | "
-            f"{_p(entry['detect_ms'], ('p50', 'p99'), 'ms', 2)} | {target} |"
+            f"| `{entry['model']}` | {h} x {w} | {entry['threads']} | {measured} | {target} |"
         )
     return "\n".join(rows)
 

@@ -11,8 +11,9 @@
 
 - plume: the plume step at 100, 1,000 and 3,000 live puffs in the meandering wind, and a
   10,000-point concentration query (bench/plume.py).
-- detector: the shipped plume detector's detect_ms (p50, p99) at 1 and 2 threads, pre-
-  and post-processing included (bench/detector.py).
+- detector: detect_ms (p50, p99) of the shipped plume detector, and of a YOLOv8n-sized
+  graph with random weights at 320 and 640, each at 1 and 2 threads, pre- and
+  post-processing included (bench/detector.py).
 
 These are measurements of this machine, never asserted in a test. `run_benchmarks`
 names each group of figures (`BENCH_GROUPS`, in order) as it starts measuring it.
@@ -124,7 +125,7 @@ def run_benchmarks(announce: Callable[[str], None] = lambda name: None) -> dict:
         f"({POLICY_QUERIES} queries each, onnxruntime and numpy)"
     )
     results["policy"] = bench_policy()
-    announce("detector (the shipped plume detector at 1 and 2 threads)")
+    announce("detector (the shipped plume detector, a YOLOv8n-sized graph at 320 and 640)")
     results["detector"] = bench_detector()
     return results
 

@@ -143,11 +143,16 @@ def run_robot(
     `task` is the search as the robot sees it (SearchTask.from_scenario); `time_limit_s`,
     when given, replaces its time limit. `clock` [s] times the search, the devices' stale
     limits and the heartbeat: the emulator's SimulatedClock in tests, else monotonic.
-    `camera`, when given (and `vision` is not), is started here and stopped at the end."""
+    `camera`, when given (and `vision` is not), is started here and stopped at the end.
+    The controller is built first: a learned method's model that is missing or breaks
+    its contract is a ContractError before any port is opened."""
     io_params = io_params or RobotIoParams()
     notifier = notifier or Notifier()
     records = RunRecords(out_dir, io_params.records.keep_runs)
     records.check()  # OutputError before any port is opened; nothing is created
+    # a learned method's model is loaded and checked here, so a missing or wrong one is
+    # refused (ContractError, one line) before any port is opened or the camera started
+    controller = controller or Controller(config, method)
     if time_limit_s is not None:
         task = dataclasses.replace(task, time_limit_s=time_limit_s)
     ports: list[DevicePort] = []
@@ -188,7 +193,6 @@ def run_robot(
                 laser_port=laser_port,
                 windsonic_port=windsonic_port,
             )
-            controller = controller or Controller(config, method)
             summary = _search(backend, controller, notifier, records, guard)
         except StopRequested as exc:  # a signal while the ports were being opened
             guard.hold()

@@ -51,10 +51,12 @@ import numpy as np
 import onnxruntime as ort
 
 from osl_lite.perception.onnx_ops import OnnxParseError, model_ops
+from osl_lite.shipped_models import shipped_models_dir
 from osl_lite.types import PlumeBox
 
-# The detector this project ships (trained on rendered frames, tools/train_detector.py).
-SHIPPED_MODEL = Path(__file__).resolve().parents[2] / "models_onnx" / "plume_detector.onnx"
+# The detector this project ships (trained on rendered frames, tools/train_detector.py):
+# models_onnx/ of the checkout, or the copy `pip install .` installed.
+SHIPPED_MODEL = shipped_models_dir() / "plume_detector.onnx"
 LAYOUTS: tuple[str, ...] = (
     "auto",
     "yolov5",

@@ -17,7 +17,6 @@ from typing import Any
 
 import numpy as np
 
-import osl_lite
 from osl_lite.policy.contract import (
     ContractError,
     check_ops,
@@ -25,16 +24,18 @@ from osl_lite.policy.contract import (
     check_sidecar,
     read_sidecar,
 )
+from osl_lite.shipped_models import shipped_models_dir
 
 MODELS_DIR_ENV = "OSL_LITE_MODELS_DIR"  # where a robot keeps models_onnx/, if not the checkout
 
 
 def models_dir() -> Path:
-    """`$OSL_LITE_MODELS_DIR`, else models_onnx/ beside the osl_lite package."""
+    """`$OSL_LITE_MODELS_DIR`, else the shipped models: models_onnx/ of the checkout, or
+    the copy `pip install .` installed (osl_lite/shipped_models.py)."""
     chosen = os.environ.get(MODELS_DIR_ENV)
     if chosen:
         return Path(chosen)
-    return Path(osl_lite.__file__).resolve().parent.parent / "models_onnx"
+    return shipped_models_dir()
 
 
 def session_options() -> Any:
