@@ -11,7 +11,7 @@ import pytest
 from osl_lite.trials import controller_config_for, resolve_scenario, run_trials
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
-import behaviour_time  # noqa: E402
+import behaviour_time
 
 
 def test_shares_of_real_logs_add_up_and_split_by_outcome(tmp_path):
