@@ -33,7 +33,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
-from osl_lite.arbiter import METHOD_TABLES
+from osl_lite import behaviours
+from osl_lite.arbiter import BEHAVIOURS, METHOD_TABLES
 from osl_lite.config import ControllerConfig, Motion
 from osl_lite.controller import Controller
 from osl_lite.loop import SimBackend, run_loop
@@ -43,6 +44,9 @@ from osl_lite.sim.scenarios import Scenario, get_scenario
 from osl_lite.sim.sensors import clean_air_adc_counts
 from osl_lite.sim.shortest_path import shortest_path_m
 from osl_lite.steplog import StepLog
+
+# 001's navigation rows, which drive at motion.cruise_mps
+FUSION_NAVIGATION_ACTS = (behaviours.vision, behaviours.olfaction, behaviours.crosswind)
 
 # 100,000 searches of at most 200 s are at most 19 core-hours at the bench's 293x real
 # time (README, Benchmarks) and 15 MB of per-trial rows in the JSON (151 bytes a trial);
@@ -357,10 +361,13 @@ def _worker_main(conn: Any, setup: tuple) -> None:
 
 
 def cruise_speed_mps(method: str, motion: Motion) -> float:
-    """The speed a method drives at: 000's experts (and their imitators) at
-    `trace_cruise_mps`, 001's methods at `cruise_mps` (behaviours.py)."""
+    """The speed a method drives at (behaviours.py): a method with one of 001's navigation
+    rows (vision, olfaction, crosswind: 001's methods and fusion-bayes, whose 001 rows drive
+    most of its steps) at `cruise_mps`; 000's experts and their imitators at
+    `trace_cruise_mps`."""
     row = next(m for m in METHOD_TABLES if m.name == method)
-    return motion.trace_cruise_mps if row.expert_senses else motion.cruise_mps
+    fusion_rows = {b.id for b in BEHAVIOURS if b.act in FUSION_NAVIGATION_ACTS}
+    return motion.cruise_mps if fusion_rows & set(row.behaviour_ids) else motion.trace_cruise_mps
 
 
 def path_metrics(scenario: Scenario, result: TrialResult, cruise_mps: float) -> dict[str, Any]:

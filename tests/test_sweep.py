@@ -246,6 +246,17 @@ def test_without_ray_the_ray_executor_says_what_to_install(
 
 
 # ------------------------------------------------------------------ running and resuming
+def simulated(value):
+    """`value` without its "overruns": they count the control steps that took longer than
+    the period on the wall clock, a measurement of the machine's load, not a result of the
+    simulation (a busy machine may overrun a step in one run and not in the next)."""
+    if isinstance(value, dict):
+        return {k: simulated(v) for k, v in value.items() if k != "overruns"}
+    if isinstance(value, list):
+        return [simulated(v) for v in value]
+    return value
+
+
 def test_each_cell_is_what_trials_computes_and_summary_json_has_its_headline(
     capsys, tmp_path, counted
 ):
@@ -282,7 +293,7 @@ def test_each_cell_is_what_trials_computes_and_summary_json_has_its_headline(
     assert main(argv) == 0
     cell = json.loads((out / summary["cells"][1]["file"]).read_text())
     assert cell.pop("cell")["overrides"]["controller"] == {"bayes": {"cell_m": 0.2}}
-    assert cell == json.loads((tmp_path / "t.json").read_text())
+    assert simulated(cell) == simulated(json.loads((tmp_path / "t.json").read_text()))
     assert {k: cell[k] for k in HEADLINE} == {k: summary["cells"][1][k] for k in HEADLINE}
 
 
@@ -292,14 +303,15 @@ def test_a_rerun_runs_only_the_cells_whose_file_is_missing(capsys, tmp_path, cou
     argv = ["sweep", grid, "--out", str(out), "--workers", "1"]
     assert main(argv) == 0
     first = json.loads((out / SUMMARY_NAME).read_text())
-    kept = {p.name: p.read_bytes() for p in out.iterdir()}
+    kept = {p.name: simulated(json.loads(p.read_text())) for p in out.iterdir()}
     (out / first["cells"][1]["file"]).unlink()
     counted.clear()
     capsys.readouterr()
     assert main(argv) == 0
     assert counted == [("bayes", 0.2, 5.0)]  # that cell alone
     assert "3 cells: 1 run, 2 already in" in capsys.readouterr().out
-    assert {p.name: p.read_bytes() for p in out.iterdir()} == kept  # the same results
+    # the same results
+    assert {p.name: simulated(json.loads(p.read_text())) for p in out.iterdir()} == kept
     counted.clear()
     assert main(argv) == 0 and counted == []
 
@@ -453,7 +465,7 @@ def test_ray_tasks_give_the_local_pools_results_and_demonstrations(tmp_path):
     )
     assert run.returncode == 0, run.stderr
     rows = json.loads(run.stdout.splitlines()[-1])
-    assert rows["ray"] == rows["local"]
+    assert simulated(rows["ray"]) == simulated(rows["local"])
     assert [(r["seed"], r["start"]) for r in rows["ray"]] == [(11 + i, i % 5) for i in range(6)]
     assert (tmp_path / "ray.npz").read_bytes() == (tmp_path / "local.npz").read_bytes()
     assert rows["left_up"]  # a Ray the caller started is the caller's to stop

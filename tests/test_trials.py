@@ -174,3 +174,6 @@ def test_every_trial_carries_its_path_efficiency_and_time_lower_bound():
     # the experts drive at trace_cruise_mps
     expert = summarise(scenario, "moth", results[:1], Motion(trace_cruise_mps=0.15))
     assert expert["per_trial"][0]["time_lower_bound_s"] == round(shortest / 0.15, 2)
+    # fusion-bayes drives its 001 rows, most of its steps, at cruise_mps
+    beyond = summarise(scenario, "fusion-bayes", results[:1], Motion(cruise_mps=0.08))
+    assert beyond["per_trial"][0]["time_lower_bound_s"] == round(shortest / 0.08, 2)

@@ -250,7 +250,11 @@ def fusion_bayes_targets() -> str:
 def fusion_bayes_behaviours() -> str:
     """Each behaviour's share of the steps (tools/behaviour_time.py), per results file in
     results/fusion-bayes-behaviours/."""
-    files = sorted((ROOT / "results/fusion-bayes-behaviours").glob("*.json"))
+    # by airflow, fusion before fusion-bayes
+    files = sorted(
+        (ROOT / "results/fusion-bayes-behaviours").glob("*.json"),
+        key=lambda f: (f.stem.split("-")[0], len(f.stem)),
+    )
     if not files:
         raise ValueError("results/fusion-bayes-behaviours/ holds no JSON")
     runs = [(f.stem, json.loads(f.read_text())) for f in files]
@@ -272,6 +276,72 @@ def fusion_bayes_behaviours() -> str:
                     + ("" if others is None else f" (failures {100 * others:.1f} %)")
                 )
         lines.append(f"| {name} | {' | '.join(cells)} |")
+    return "\n".join(lines)
+
+
+def _override_text(value: Any) -> str:
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {_override_text(v)}" for k, v in value.items())
+    return json.dumps(value) if not isinstance(value, bool) else str(value).lower()
+
+
+def _sweep_table(name: str) -> str:
+    """One row per cell of results/sweeps/NAME/summary.json: its grid values, per airflow."""
+    summary = _load(f"results/sweeps/{name}/summary.json")
+    keys = list(summary["cells"][0]["overrides"])
+    by_point: dict[str, dict[str, dict[str, Any]]] = {}
+    for cell in summary["cells"]:
+        point = " | ".join(_override_text(cell["overrides"][k]) for k in keys)
+        by_point.setdefault(point, {})[cell["scenario"]] = cell
+    scenarios = list(dict.fromkeys(c["scenario"] for c in summary["cells"]))
+    header = " | ".join(
+        f"{_AIRFLOW.get(sc, sc)}: success, mean time, efficiency" for sc in scenarios
+    )
+    lines = [
+        f"| {' | '.join(f'`{k}`' for k in keys)} | {header} |",
+        "|" + "---|" * (len(keys) + len(scenarios)),
+    ]
+    for point, cells in by_point.items():
+        values = []
+        for sc in scenarios:
+            c = cells[sc]
+            e = c["median_path_efficiency"]
+            values.append(
+                f"{_found(c)}/{c['trials']}, {c['mean_time_s']:.1f} s, "
+                f"{'-' if e is None else f'{e:.2f}'}"
+            )
+        lines.append(f"| {point} | {' | '.join(values)} |")
+    return "\n".join(lines)
+
+
+def policy_results() -> str:
+    """The experts and their networks on Table II (10 and 100 trials) and the unseen
+    scenarios, from the JSON behind docs/results.md: found / trials, mean time (s)."""
+    from osl_lite.experiments import TRACE_METHODS
+
+    runs = [
+        ("trace-table2-v1, 10 trials", "results/trace-table2-10.json", "trace-table2-v1"),
+        ("trace-table2-v1, 100 trials", "results/trace-table2-100.json", "trace-table2-v1"),
+    ] + [
+        (
+            f"trace-unseen-{x}-v1, 100 trials",
+            "results/trace-unseen-100.json",
+            f"trace-unseen-{x}-v1",
+        )
+        for x in "abc"
+    ]
+    lines = [
+        f"| cell | {' | '.join(TRACE_METHODS)} |",
+        "|---|" + "---|" * len(TRACE_METHODS),
+    ]
+    for label, path, scenario in runs:
+        cells = _cells(path)
+        values = " | ".join(
+            f"{_found(cells[scenario, m])}/{cells[scenario, m]['trials']}, "
+            f"{cells[scenario, m]['mean_time_s']:.1f}"
+            for m in TRACE_METHODS
+        )
+        lines.append(f"| {label} | {values} |")
     return "\n".join(lines)
 
 
@@ -698,6 +768,11 @@ GENERATORS: dict[tuple[str, str], Callable[[], str]] = {
     ("docs/fusion-bayes.md", "fusion-bayes"): fusion_bayes_table,
     ("docs/fusion-bayes.md", "fusion-bayes-targets"): fusion_bayes_targets,
     ("docs/fusion-bayes.md", "fusion-bayes-behaviours"): fusion_bayes_behaviours,
+    ("docs/fusion-bayes.md", "sweep-fusion-bayes-parts"): lambda: _sweep_table(
+        "fusion-bayes-parts"
+    ),
+    ("docs/fusion-bayes.md", "sweep-fusion-bayes-map"): lambda: _sweep_table("fusion-bayes-map"),
+    ("docs/policies.md", "policy-results"): policy_results,
     ("docs/results.md", "trace-table2"): trace_table2,
     ("docs/results.md", "trace-unseen"): trace_unseen,
     ("docs/results.md", "trace-sensitivity"): trace_sensitivity,
