@@ -14,15 +14,19 @@ the pixels whose vapour opacity exceeds 0.1 (camera_render.vapour_box); boxes un
 trace-unseen arenas, which training never sees.
 
 Network: five stride-2 conv blocks (BN, SiLU) from 3 x 192 x 256 (640 x 480 letterboxed
-exactly, r = 0.4) to strides 8, 16, 32, a 1 x 1 head per level of (t_x, t_y, t_w, t_h,
-t_c), decoded in the graph as yolov5 / v8 do:
+exactly, r = 0.4) to strides 8, 16, 32, a top-down neck (FPN: stride 32 upsampled into
+16, 16 into 8, so a small plume's cell sees the scene around it), a 1 x 1 head per level
+of (t_x, t_y, t_w, t_h, t_c), decoded in the graph as yolov5 / v8 do:
 
     c_x = (g_x + 2 sigmoid(t_x) - 0.5) s,   w = (2 sigmoid(t_w))^2 4 s,   score = sigmoid(t_c)
 
 and written (1, 5, N) with N = 32 x 24 + 16 x 12 + 8 x 6 = 1008 cells (yolov8, nc = 1).
-A box is assigned to the level its longer side suits (<= 48, <= 128, larger px), to its
-centre cell and the two nearest neighbours; loss = BCE on scores + (1 - GIoU) on the
-assigned cells. Needs the `train` extra (torch == 2.13.0).
+A box is assigned to one level, the one its longer side suits (<= 48, <= 128, larger
+px), at its centre cell and the two nearest neighbours. Loss (detection_loss): 1 - CIoU
+on the assigned cells; the score a BCE whose target is the assigned cell's own predicted
+IoU with the label (yolov5's objectness, yolov8's IoU-aware target) and 0 on every
+other cell of every level, so the score ranks how well a box fits and a loose or nested
+box on a neighbour or another level scores low. Needs the `train` extra (torch == 2.13.0).
 """
 
 from __future__ import annotations
@@ -60,6 +64,11 @@ TRAIN_SCENARIOS = (
 )
 HELD_OUT_SCENARIOS = ("fusion-turbulent-v1", "trace-unseen-a-v1", "trace-unseen-b-v1")
 MIN_BOX_PX = 4  # [px at 640 x 480] smaller vapour is no label
+EVAL_CONF = 0.25  # [] the exporters' default: every detection down to it ranks for AP
+RUNTIME_CONF = 0.35  # [] the robot and the simulator (sidecar); chosen on a validation set
+NMS_IOU = 0.45  # [] the exporters' default suppression IoU
+TORCH_THREADS = 2  # the development VM's two cores
+BOX_GAIN = 5.0  # [] weight of the box loss against the score loss
 EMPTY = PlumeSnapshot(*(np.zeros(0) for _ in range(5)))
 
 
@@ -118,8 +127,12 @@ def build_model():
     import torch
     from torch import nn
 
-    def conv(c_in, c_out, stride):
-        return [nn.Conv2d(c_in, c_out, 3, stride, 1, bias=False), nn.BatchNorm2d(c_out), nn.SiLU()]
+    def conv(c_in, c_out, stride, k=3):
+        return [
+            nn.Conv2d(c_in, c_out, k, stride, k // 2, bias=False),
+            nn.BatchNorm2d(c_out),
+            nn.SiLU(),
+        ]
 
     def block(c_in, c_out, depth=2):
         layers = conv(c_in, c_out, 2)
@@ -131,8 +144,14 @@ def build_model():
         def __init__(self) -> None:
             super().__init__()
             self.stem = nn.Sequential(block(3, 16, depth=1), block(16, 24))  # stride 4
-            self.p3, self.p4, self.p5 = block(24, 40), block(40, 64), block(64, 96)
-            self.heads = nn.ModuleList(nn.Conv2d(c, 5, 1) for c in (40, 64, 96))
+            self.c3, self.c4, self.c5 = block(24, 48), block(48, 64), block(64, 96)
+            # top-down neck (FPN): each finer level sees the coarser one's context
+            self.up = nn.Upsample(scale_factor=2, mode="nearest")
+            self.lat5 = nn.Sequential(*conv(96, 48, 1, k=1))
+            self.p4 = nn.Sequential(*conv(64 + 48, 64, 1))
+            self.lat4 = nn.Sequential(*conv(64, 32, 1, k=1))
+            self.p3 = nn.Sequential(*conv(48 + 32, 48, 1))
+            self.heads = nn.ModuleList(nn.Conv2d(c, 5, 1) for c in (48, 64, 96))
             grids = []
             for s in STRIDES:
                 gy, gx = torch.meshgrid(
@@ -151,15 +170,19 @@ def build_model():
                 ),
                 persistent=False,
             )
+            for head, s in zip(self.heads, STRIDES, strict=True):
+                # yolov5's prior: about one object in (640 / s)^2 cells starts the score low
+                nn.init.constant_(head.bias[4:5], math.log(8 / (640 / s) ** 2))
 
         def raw(self, x):
-            x = self.stem(x)
-            f3 = self.p3(x)
-            f4 = self.p4(f3)
-            f5 = self.p5(f4)
+            f3 = self.c3(self.stem(x))
+            f4 = self.c4(f3)
+            f5 = self.c5(f4)
+            p4 = self.p4(torch.cat((self.up(self.lat5(f5)), f4), 1))
+            p3 = self.p3(torch.cat((self.up(self.lat4(p4)), f3), 1))
             return torch.cat(
-                [h(f).flatten(2) for h, f in zip(self.heads, (f3, f4, f5), strict=True)], 2
-            )  # (B, 5, N)
+                [h(f).flatten(2) for h, f in zip(self.heads, (p3, p4, f5), strict=True)], 2
+            )  # (B, 5, N) logits
 
         def decode(self, t):
             xy = (self.grid + 2 * torch.sigmoid(t[:, 0:2]) - 0.5) * self.stride
@@ -172,11 +195,19 @@ def build_model():
     return TinyPlumeYolo()
 
 
+def level_of(box_net: np.ndarray) -> int:
+    """The pyramid level (index into STRIDES) a box (x0 y0 x1 y1 in net px) belongs to,
+    by its longer side: <= 48 px at stride 8, <= 128 px at 16, larger at 32."""
+    side = max(box_net[2] - box_net[0], box_net[3] - box_net[1])
+    return 0 if side <= 48 else 1 if side <= 128 else 2
+
+
 def level_cells(box_net: np.ndarray) -> list[int]:
-    """The flat indices of the cells a box (x0 y0 x1 y1 in net px) is assigned to."""
+    """The flat indices of the cells a box (x0 y0 x1 y1 in net px) is assigned to: on its
+    one level, the centre cell and the two nearest neighbours (yolov5; their offsets reach
+    the centre since 2 sigmoid - 0.5 spans -0.5..1.5)."""
     x0, y0, x1, y1 = box_net
-    side = max(x1 - x0, y1 - y0)
-    level = 0 if side <= 48 else 1 if side <= 128 else 2
+    level = level_of(box_net)
     offset = sum((NET_HW[0] // s) * (NET_HW[1] // s) for s in STRIDES[:level])
     s = STRIDES[level]
     ny, nx = NET_HW[0] // s, NET_HW[1] // s
@@ -188,7 +219,13 @@ def level_cells(box_net: np.ndarray) -> list[int]:
     return [offset + y * nx + x for x, y in cells if 0 <= x < nx and 0 <= y < ny]
 
 
-def giou(a, b):
+def box_iou_terms(a, b):
+    """IoU and CIoU of boxes a, b (..., 4: x0 y0 x1 y1), elementwise (Zheng et al. 2020):
+
+    CIoU = IoU - rho^2 / c^2 - alpha v,   v = 4 / pi^2 (atan(w_b / h_b) - atan(w_a / h_a))^2,
+    alpha = v / (1 - IoU + v)
+
+    rho: the distance of the centres, c: the diagonal of the enclosing box."""
     import torch
 
     ax0, ay0, ax1, ay1 = a.unbind(-1)
@@ -196,10 +233,19 @@ def giou(a, b):
     inter = (torch.min(ax1, bx1) - torch.max(ax0, bx0)).clamp(min=0) * (
         torch.min(ay1, by1) - torch.max(ay0, by0)
     ).clamp(min=0)
-    union = (ax1 - ax0) * (ay1 - ay0) + (bx1 - bx0) * (by1 - by0) - inter
-    hull = (torch.max(ax1, bx1) - torch.min(ax0, bx0)) * (torch.max(ay1, by1) - torch.min(ay0, by0))
+    wa, ha, wb, hb = ax1 - ax0, ay1 - ay0, bx1 - bx0, by1 - by0
+    union = wa * ha + wb * hb - inter
     iou = inter / union.clamp(min=1e-6)
-    return iou - (hull - union) / hull.clamp(min=1e-6)
+    c2 = (torch.max(ax1, bx1) - torch.min(ax0, bx0)) ** 2 + (
+        torch.max(ay1, by1) - torch.min(ay0, by0)
+    ) ** 2
+    rho2 = ((ax0 + ax1 - bx0 - bx1) ** 2 + (ay0 + ay1 - by0 - by1) ** 2) / 4
+    v = (4 / math.pi**2) * (
+        torch.atan(wb / hb.clamp(min=1e-6)) - torch.atan(wa / ha.clamp(min=1e-6))
+    ) ** 2
+    with torch.no_grad():
+        alpha = v / (1 - iou + v).clamp(min=1e-6)
+    return iou, iou - rho2 / c2.clamp(min=1e-6) - alpha * v
 
 
 def to_net(samples, n: int):
@@ -213,56 +259,83 @@ def to_net(samples, n: int):
     return images, boxes
 
 
+def augment(images, boxes, rng: np.random.Generator):
+    """A batch as float tensors: mirrored at random (the plume's side is arbitrary) and
+    its exposure scaled by 0.7-1.3."""
+    import torch
+
+    width = NET_HW[1]
+    x = torch.from_numpy(images).float() / 255.0
+    b = boxes.copy()
+    flip = rng.random(len(images)) < 0.5
+    x[flip] = x[flip].flip(-1)
+    b[flip] = np.stack((width - b[flip, 2], b[flip, 1], width - b[flip, 0], b[flip, 3]), 1)
+    x = x * torch.from_numpy(rng.uniform(0.7, 1.3, (len(images), 1, 1, 1))).float()
+    return x.clamp(0, 1), b
+
+
+def detection_loss(raw, decoded, boxes):
+    """The batch's loss from the logits `raw` and decoded rows (B, 5, N), labels (B, 4)
+    in net px (NaN: no plume).
+
+    Box: 1 - CIoU on the assigned cells (level_cells). Score: BCE with the predicted
+    box's IoU (detached, >= 0) as the target on the assigned cells and 0 everywhere else
+    (yolov5's objectness, yolov8's IoU-aware class target), so a cell's score ranks how
+    well its box fits, and a neighbour or another level whose box is loose scores low;
+    summed over all cells and divided by the sum of targets (yolov8's normalisation)."""
+    import torch
+
+    target = torch.zeros(raw.shape[0], raw.shape[2])
+    box_terms, batch_rows, batch_cells = [], [], []
+    for j in range(len(boxes)):
+        if np.isnan(boxes[j, 0]):
+            continue
+        cells = level_cells(boxes[j])
+        batch_rows += [j] * len(cells)
+        batch_cells += cells
+        box_terms.append(np.repeat(boxes[j][None], len(cells), 0))
+    box_loss = torch.zeros(())
+    if batch_cells:
+        rows, cols = torch.tensor(batch_rows), torch.tensor(batch_cells)
+        pred = decoded[rows, :4, cols]  # (k, 4) cx cy w h
+        pred_xyxy = torch.cat((pred[:, :2] - pred[:, 2:] / 2, pred[:, :2] + pred[:, 2:] / 2), 1)
+        gt = torch.from_numpy(np.concatenate(box_terms))
+        iou, ciou = box_iou_terms(pred_xyxy, gt)
+        box_loss = (1 - ciou).mean()
+        target[rows, cols] = iou.detach().clamp(min=0)
+    bce = torch.nn.functional.binary_cross_entropy_with_logits(raw[:, 4], target, reduction="sum")
+    score_loss = bce / max(float(target.sum()), 1.0)
+    return score_loss, box_loss
+
+
 def train(images, boxes, epochs: int, seed: int, log=print):
     import torch
 
     torch.manual_seed(seed)
+    torch.set_num_threads(TORCH_THREADS)
     rng = np.random.default_rng(seed)
     model = build_model()
     optimiser = torch.optim.AdamW(model.parameters(), lr=3e-3, weight_decay=1e-4)
     n, batch = len(images), 32
     steps = epochs * math.ceil(n / batch)
     scheduler = torch.optim.lr_scheduler.OneCycleLR(optimiser, 3e-3, total_steps=steps)
-    width = NET_HW[1]
     for epoch in range(epochs):
         model.train()
         order = rng.permutation(n)
-        total = 0.0
+        total = total_box = 0.0
         for start in range(0, n, batch):
-            idx = order[start : start + batch]
-            x = torch.from_numpy(images[idx]).float() / 255.0
-            b = boxes[idx].copy()
-            flip = rng.random(len(idx)) < 0.5  # mirror: the plume's side is arbitrary
-            x[flip] = x[flip].flip(-1)
-            b[flip] = np.stack((width - b[flip, 2], b[flip, 1], width - b[flip, 0], b[flip, 3]), 1)
-            x = x * torch.from_numpy(rng.uniform(0.7, 1.3, (len(idx), 1, 1, 1))).float()
-            x = x.clamp(0, 1)
-            out = model(x)  # (B, 5, N) decoded
-            target = torch.zeros(out.shape[0], out.shape[2])
-            box_loss = torch.zeros(())
-            count = 0
-            for j in range(len(idx)):
-                if np.isnan(b[j, 0]):
-                    continue
-                cells = level_cells(b[j])
-                target[j, cells] = 1.0
-                pred = out[j, :4, cells].T  # (k, 4) cx cy w h
-                pred_xyxy = torch.cat(
-                    (pred[:, :2] - pred[:, 2:] / 2, pred[:, :2] + pred[:, 2:] / 2), 1
-                )
-                gt = torch.from_numpy(b[j]).expand_as(pred_xyxy)
-                box_loss = box_loss + (1 - giou(pred_xyxy, gt)).sum()
-                count += len(cells)
-            score = out[:, 4].clamp(1e-6, 1 - 1e-6)
-            bce = torch.nn.functional.binary_cross_entropy(score, target, reduction="none")
-            cls_loss = (bce * (1 + 20 * target)).sum() / max(1, out.shape[0])
-            loss = cls_loss / 10 + box_loss / max(1, count) * 5
+            idx = np.sort(order[start : start + batch])
+            x, b = augment(images[idx], boxes[idx], rng)
+            raw = model.raw(x)
+            score_loss, box_loss = detection_loss(raw, model.decode(raw), b)
+            loss = score_loss + BOX_GAIN * box_loss
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
             scheduler.step()
             total += float(loss.detach()) * len(idx)
-        log(f"epoch {epoch + 1}/{epochs}: loss {total / n:.4f}")
+            total_box += float(box_loss.detach()) * len(idx)
+        log(f"epoch {epoch + 1}/{epochs}: loss {total / n:.4f} (box {total_box / n:.4f})")
     model.eval()
     return model
 
@@ -291,16 +364,21 @@ def iou(a, b) -> float:
     return inter / union if union > 0 else 0.0
 
 
-def evaluate(detector: PlumeDetector, samples, threshold: float = 0.5) -> dict:
-    """Precision and recall at the detector's conf, and AP@0.5 (all-point interpolation)
-    over every detection down to conf; one ground-truth box per frame at most."""
+def evaluate(detector, samples, threshold: float = 0.5) -> dict:
+    """Precision and recall at the detector's conf, and AP at IoU `threshold` (VOC 2010+
+    all-point interpolation) over every detection down to conf, ranked by score.
+
+    One ground-truth box per frame at most, matched once: in a frame the detections go
+    best first, the first with IoU >= threshold is the true positive and every other one
+    a false positive (a second box on a matched plume, a loose box, a box on an empty
+    frame). `detector.detect(frame)` gives objects with x0 y0 x1 y1 score."""
     scored = []  # (score, true positive)
     positives = frames = 0
     for frame, label in samples:
         frames += 1
         positives += label is not None
         matched = False
-        for d in detector.detect(frame):  # best first
+        for d in sorted(detector.detect(frame), key=lambda d: -d.score):
             hit = (
                 label is not None
                 and not matched
@@ -330,7 +408,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--train-frames", type=int, default=1600)
-    parser.add_argument("--test-frames", type=int, default=300)
+    parser.add_argument("--test-frames", type=int, default=400)
     parser.add_argument("--epochs", type=int, default=20)
     parser.add_argument("--out", type=Path, default=SHIPPED_MODEL)
     args = parser.parse_args()
@@ -353,7 +431,7 @@ def main() -> int:
     model = train(images, boxes, args.epochs, args.seed, log=lambda m: print(m, flush=True))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     export(model, args.out)
-    detector = PlumeDetector(args.out, conf=0.25, iou=0.45)
+    detector = PlumeDetector(args.out, conf=EVAL_CONF, iou=NMS_IOU)
     held_out = render_set(args.test_frames, args.seed + 1000, HELD_OUT_SCENARIOS)
     metrics = evaluate(detector, held_out)
     print(json.dumps(metrics), flush=True)
@@ -378,7 +456,22 @@ def main() -> int:
             "data": f"{args.train_frames} rendered frames, seed {args.seed}, scenarios {list(TRAIN_SCENARIOS)}",
             "torch": "2.13.0",
         },
-        "held_out": {"seed": args.seed + 1000, "scenarios": list(HELD_OUT_SCENARIOS), **metrics},
+        "held_out": {
+            "seed": args.seed + 1000,
+            "scenarios": list(HELD_OUT_SCENARIOS),
+            **metrics,
+            "note": (
+                f"precision, recall and mAP@0.5 at conf {EVAL_CONF} (every detection down to "
+                f"{EVAL_CONF} ranks for AP); the robot and the simulator use conf "
+                f"{RUNTIME_CONF} (detector.conf)"
+            ),
+        },
+        "detector": {
+            "layout": "yolov8",
+            "conf": RUNTIME_CONF,
+            "iou": NMS_IOU,
+            "resize": "letterbox",
+        },
     }
     args.out.with_suffix(".json").write_text(json.dumps(sidecar, indent=2) + "\n")
     print(f"wrote {args.out} and its sidecar in {time.perf_counter() - t0:.0f} s")
