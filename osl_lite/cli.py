@@ -18,6 +18,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
+
 EXIT_USAGE = 2
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
@@ -240,6 +242,14 @@ def build_parser() -> argparse.ArgumentParser:
     _add_trials_options(p, required=False)
     p.add_argument("--config", type=Path, help="TOML file with [controller.*] / [scenario.*]")
     p.add_argument("--json", type=Path, help="write all summaries here")
+    p.add_argument(
+        "--scenario-version",
+        type=int,
+        choices=SCENARIO_VERSIONS,
+        default=DEFAULT_SCENARIO_VERSION,
+        help="the cells' scenarios: -v2, Farrell's meandering wind (default), or -v1, "
+        "each fan jet swinging rigidly (docs/plume.md)",
+    )
     _add_sim_camera(p)
 
     p = _command(sub, "sweep", "a grid of scenarios x methods x overrides, resumable")
@@ -584,7 +594,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         raise UsageError(
             f"unknown experiment '{args.experiment}': valid are {', '.join(EXPERIMENTS)}"
         )
-    experiment = EXPERIMENTS[args.experiment]
+    experiment = EXPERIMENTS[args.experiment].at_version(args.scenario_version)
     config_file = _read_config(args.config)
     # every cell's setup is checked before the first trial runs
     cells = []
@@ -623,6 +633,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
             args.json,
             {
                 "experiment": experiment.id,
+                "scenario_version": args.scenario_version,
                 "trials_per_cell": args.trials,
                 "seed": args.seed,
                 "cells": summaries,

@@ -11,11 +11,19 @@
 
 The six trace methods are the two experts (moth, bayes) and the four networks trained on
 them (fnn-moth, lstm-moth, fnn-bayes, lstm-bayes; models_onnx/).
+
+The cells are written on the -v1 scenarios; `Experiment.at_version(2)` runs the same cells
+on the -v2 ones (Farrell's meandering wind, sim/scenarios.py), which `osl-lite experiment`
+does unless told `--scenario-version 1`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+
+SCENARIO_VERSIONS = (1, 2)
+DEFAULT_SCENARIO_VERSION = 2  # the meandering wind of issue 9 (docs/plume.md)
 
 
 @dataclass(frozen=True)
@@ -36,6 +44,20 @@ class Experiment:
     description: str
     cells: tuple[tuple[str, str], ...]  # (scenario id, method)
     paper: dict[tuple[str, str], PaperRow]
+
+    def at_version(self, version: int) -> Experiment:
+        """The same cells on the scenarios' -v{version}; the paper's rows carry over."""
+        if version not in SCENARIO_VERSIONS:
+            raise ValueError(f"scenario version must be one of {SCENARIO_VERSIONS}, got {version}")
+
+        def moved(scenario_id: str) -> str:
+            return scenario_id.removesuffix("-v1") + f"-v{version}"
+
+        return dataclasses.replace(
+            self,
+            cells=tuple((moved(scenario), method) for scenario, method in self.cells),
+            paper={(moved(scenario), m): row for (scenario, m), row in self.paper.items()},
+        )
 
 
 # 001 Table 3 (5 real runs per cell; failures counted at 200 s in the mean time).

@@ -479,13 +479,25 @@ TRACE_IDS: tuple[str, ...] = (
     "trace-table2-v1",
 )
 
-# ------------------------------------------------------------------- Farrell's meander
+# ------------------------------------------------------------------- -v2: Farrell's meander
 # meander_variant(base, id, noise) is a -v1 setup with the wind of issue 9: the fans' jets
 # steady (no OU swing of their own) under Farrell's meander over the arena (sim/meander.py),
-# and the MQ-3 pre-rolled at the start (env.py `_pre_roll`). No such variant is registered
-# yet: with the noise tried so far (docs/simulator.md) the arenas are not patchier than
-# -v1, so the -v2 ids wait for a calibration that makes them so.
+# and the MQ-3 pre-rolled at the start (env.py `_pre_roll`). The -v2 scenarios are these
+# variants with the noise gains below and the humidifier's puffs at Farrell's spacing
+# (docs/plume.md, "The arenas: -v2").
 MQ3_PREROLL_S = 45.0  # 3 x the MQ-3's 15 s decay time constant [G]: e^-3 = 5 % of the start left
+# Farrell 2002 releases 10 puff/s into 1 m/s: a puff every 0.1 m along the flow. The fans'
+# exit speed is 1 m/s and the source sits in the jet's core, so the same spacing is
+# 10 puff/s; the ethanol rate stays 30 mg/s (module docstring), 3 mg a puff. [Farrell 2002]
+V2_RELEASE_RATE_HZ = 10.0
+V2_PUFF_MASS_MG = 3.0
+# Noise gains [m/s^0.5], with Farrell's small-meander damping 0.071 and bandwidth 0.71 rad/s
+# (MeanderParams' defaults), chosen by the wind direction's standard deviation at the starts
+# (200 s, 2 seeds; docs/plume.md): laminar a few degrees, as one fan gives; turbulent and
+# trace within reference 4.4's indoor 10-30 deg at most starts. [G]
+V2_LAMINAR_NOISE_GAIN = 0.05
+V2_TURBULENT_NOISE_GAIN = 0.15
+V2_TRACE_NOISE_GAIN = 0.3
 
 
 def meander_variant(
@@ -508,22 +520,33 @@ def meander_variant(
     )
 
 
-SCENARIOS: Mapping[str, Scenario] = MappingProxyType(
-    {
-        s.id: s
-        for s in (
-            FUSION_LAMINAR_V1,
-            FUSION_TURBULENT_V1,
-            TRACE_TRAIN_A_V1,
-            TRACE_TRAIN_B_V1,
-            TRACE_TRAIN_C_V1,
-            TRACE_UNSEEN_A_V1,
-            TRACE_UNSEEN_B_V1,
-            TRACE_UNSEEN_C_V1,
-            TRACE_TABLE2_V1,
-        )
-    }
+def version_2(base: Scenario, noise_gain: float) -> Scenario:
+    """The -v2 of a -v1 scenario: its meander variant, puffs at Farrell's spacing."""
+    variant = meander_variant(base, base.id.removesuffix("-v1") + "-v2", noise_gain=noise_gain)
+    plume = dataclasses.replace(
+        variant.plume, release_rate_hz=V2_RELEASE_RATE_HZ, puff_mass_mg=V2_PUFF_MASS_MG
+    )
+    description = base.description + f"; Farrell meander G {noise_gain:g}, 10 puff/s, MQ-3 pre-roll"
+    return dataclasses.replace(variant, plume=plume, description=description)
+
+
+V1_SCENARIOS: tuple[Scenario, ...] = (
+    FUSION_LAMINAR_V1,
+    FUSION_TURBULENT_V1,
+    TRACE_TRAIN_A_V1,
+    TRACE_TRAIN_B_V1,
+    TRACE_TRAIN_C_V1,
+    TRACE_UNSEEN_A_V1,
+    TRACE_UNSEEN_B_V1,
+    TRACE_UNSEEN_C_V1,
+    TRACE_TABLE2_V1,
 )
+V2_SCENARIOS: tuple[Scenario, ...] = (
+    version_2(FUSION_LAMINAR_V1, V2_LAMINAR_NOISE_GAIN),
+    version_2(FUSION_TURBULENT_V1, V2_TURBULENT_NOISE_GAIN),
+) + tuple(version_2(s, V2_TRACE_NOISE_GAIN) for s in V1_SCENARIOS[2:])
+
+SCENARIOS: Mapping[str, Scenario] = MappingProxyType({s.id: s for s in V1_SCENARIOS + V2_SCENARIOS})
 
 
 def get_scenario(scenario_id: str) -> Scenario:
