@@ -369,6 +369,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--expert", required=True, choices=("moth", "bayes"), help="the expert")
     p.add_argument("--out", type=Path, required=True, help="the dataset file (.npz)")
     p.add_argument("--seed", type=_bounded_int(0), default=0, help="first seed per scenario")
+    p.add_argument(
+        "--scenario-version",
+        type=int,
+        choices=SCENARIO_VERSIONS,
+        default=DEFAULT_SCENARIO_VERSION,
+        help="record on trace-train-{a,b,c}-v2, Farrell's meandering wind (default), or -v1, "
+        "each fan jet swinging rigidly (docs/plume.md), as experiment --scenario-version",
+    )
+    p.add_argument(
+        "--arenas",
+        nargs="+",
+        choices=("a", "b", "c", "d"),
+        default=["a", "b", "c"],
+        help="training arenas trace-train-X (default: 000's a b c; d is ours, wind along x: "
+        "docs/departures.md)",
+    )
+    p.add_argument(
+        "--driver",
+        choices=("fnn-moth", "lstm-moth", "fnn-bayes", "lstm-bayes"),
+        help="DAgger: this learned method drives and the expert labels its states in shadow "
+        "(policy/dagger.py); the network of the same expert",
+    )
     _add_trials_options(p, required=False)
 
     p = _command(sub, "stop-motors", "velocity zero and torque off (the service's stop hook)")
@@ -925,23 +947,34 @@ def cmd_stop_motors(args: argparse.Namespace) -> int:
 
 def cmd_demos(args: argparse.Namespace) -> int:
     from osl_lite.outputs import check_writable_file
-    from osl_lite.policy.demos import TRAIN_SCENARIOS, record
+    from osl_lite.policy.demos import record, train_scenarios
 
     check_writable_file(args.out, "--out")
-    if args.trials < len(TRAIN_SCENARIOS):
-        raise UsageError(f"--trials must be at least {len(TRAIN_SCENARIOS)} (one per scenario)")
+    scenarios = train_scenarios(args.scenario_version, tuple(args.arenas))
+    if args.trials < len(scenarios):
+        raise UsageError(f"--trials must be at least {len(scenarios)} (one per scenario)")
+    if args.driver is not None and not args.driver.endswith(f"-{args.expert}"):
+        raise UsageError(f"--driver {args.driver} is not trained on the {args.expert} expert")
     executor = _executor(args)
-    counter = _TrialCounter(args.trials, f"demos / {args.expert}", args.quiet)
+    label = args.expert if args.driver is None else f"{args.driver} / {args.expert} in shadow"
+    counter = _TrialCounter(args.trials, f"demos / {label}", args.quiet)
     try:
         with contextlib.closing(executor):
             provenance = record(
-                args.expert, args.trials, args.out, args.seed, on_result=counter, executor=executor
+                args.expert,
+                args.trials,
+                args.out,
+                args.seed,
+                scenarios=scenarios,
+                on_result=counter,
+                executor=executor,
+                driver=args.driver,
             )
     except KeyboardInterrupt:
         raise _interrupted(counter) from None
     counter.progress.close()
     print(
-        f"{args.expert}: {provenance['trials']} trials on {', '.join(TRAIN_SCENARIOS)}, "
+        f"{label}: {provenance['trials']} trials on {', '.join(scenarios)}, "
         f"{provenance['found']} found; dataset {args.out}"
     )
     return 0

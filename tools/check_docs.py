@@ -314,19 +314,21 @@ def _sweep_table(name: str) -> str:
     return "\n".join(lines)
 
 
-def policy_results() -> str:
+def policy_results(folder: str = "results", version: int = 1) -> str:
     """The experts and their networks on Table II (10 and 100 trials) and the unseen
-    scenarios, from the JSON behind docs/results.md: found / trials, mean time (s)."""
+    scenarios at scenario version `version`, from the JSON in `folder` (results/: behind
+    docs/results.md, -v1; results/v2/: -v2): found / trials, mean time (s)."""
     from osl_lite.experiments import TRACE_METHODS
 
+    v = f"v{version}"
     runs = [
-        ("trace-table2-v1, 10 trials", "results/trace-table2-10.json", "trace-table2-v1"),
-        ("trace-table2-v1, 100 trials", "results/trace-table2-100.json", "trace-table2-v1"),
+        (f"trace-table2-{v}, 10 trials", f"{folder}/trace-table2-10.json", f"trace-table2-{v}"),
+        (f"trace-table2-{v}, 100 trials", f"{folder}/trace-table2-100.json", f"trace-table2-{v}"),
     ] + [
         (
-            f"trace-unseen-{x}-v1, 100 trials",
-            "results/trace-unseen-100.json",
-            f"trace-unseen-{x}-v1",
+            f"trace-unseen-{x}-{v}, 100 trials",
+            f"{folder}/trace-unseen-100.json",
+            f"trace-unseen-{x}-{v}",
         )
         for x in "abc"
     ]
@@ -773,6 +775,7 @@ GENERATORS: dict[tuple[str, str], Callable[[], str]] = {
     ),
     ("docs/fusion-bayes.md", "sweep-fusion-bayes-map"): lambda: _sweep_table("fusion-bayes-map"),
     ("docs/policies.md", "policy-results"): policy_results,
+    ("docs/policies.md", "policy-results-v2"): lambda: policy_results("results/v2", 2),
     ("docs/results.md", "trace-table2"): trace_table2,
     ("docs/results.md", "trace-unseen"): trace_unseen,
     ("docs/results.md", "trace-sensitivity"): trace_sensitivity,

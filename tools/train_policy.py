@@ -30,9 +30,10 @@ from pathlib import Path
 import numpy as np
 
 from osl_lite.outputs import write_json_atomic
-from osl_lite.policy import demos
+from osl_lite.policy import augment, demos
 from osl_lite.policy.contract import make_sidecar
 from osl_lite.policy.state import COMMAND_SIZE, STATE_SIZE
+from osl_lite.policy.train_arenas import training_scenario
 from osl_lite.policy.window import trial_windows
 
 MAX_EPOCHS = 200  # [000 III.D]
@@ -53,17 +54,73 @@ def split_trials(n_trials: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.n
     return order[:n_train], order[n_train : n_train + n_val], order[n_train + n_val :]
 
 
-def samples(arrays: dict, trials: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarray]:
-    """(inputs, targets) of the steps of `trials` that have a C; inputs (n, window, 8)."""
+def samples(
+    arrays: dict,
+    trials: np.ndarray,
+    window: int,
+    trial_scenarios: list[str] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(inputs, targets) of the steps of `trials` that have a C; inputs (n, window, 8).
+    With `trial_scenarios` (the scenario id of every trial), each trial comes again
+    reflected about every centre line that lands on no held-out arena (policy/augment.py),
+    the whole trial at once, so the LSTM's windows are of one reflected trial."""
     inputs, targets = [], []
-    for trial in trials:
-        rows = arrays["trial_index"] == trial
-        states = arrays["states"][rows]
-        commands = arrays["commands"][rows]
+    starts = np.searchsorted(arrays["trial_index"], trials, side="left")
+    ends = np.searchsorted(arrays["trial_index"], trials, side="right")
+    for trial, begin, end in zip(trials, starts, ends, strict=True):
+        states = arrays["states"][begin:end]
+        commands = arrays["commands"][begin:end]
         keep = np.isfinite(commands).all(axis=1)
         inputs.append(trial_windows(states, window)[keep])
         targets.append(commands[keep])
+        if trial_scenarios is None:
+            continue
+        scenario = training_scenario(trial_scenarios[trial])
+        centre = augment.arena_centre(scenario)
+        for axes in augment.allowed_mirrors(scenario):
+            mirrored = augment.mirror_states(states, axes, centre)
+            inputs.append(trial_windows(mirrored, window)[keep])
+            targets.append(augment.mirror_commands(commands[keep], axes))
     return np.concatenate(inputs).astype(np.float32), np.concatenate(targets).astype(np.float32)
+
+
+def load_datasets(paths: list[Path]) -> tuple[dict, dict, list[str]]:
+    """The datasets as one: trials numbered on from one file to the next; the provenance
+    (the one file's, or of each file under "datasets"); and every trial's scenario id."""
+    parts = [demos.load(path) for path in paths]
+    experts = {provenance["expert"] for _, provenance in parts}
+    if len(experts) != 1:
+        raise ValueError(f"the datasets are of different experts: {sorted(experts)}")
+    merged: dict[str, list] = {"states": [], "commands": [], "behaviour_ids": [], "trial_index": []}
+    trial_scenarios: list[str] = []
+    for arrays, provenance in parts:
+        if np.any(np.diff(arrays["trial_index"]) < 0):
+            raise ValueError("a dataset's steps are not in trial order")
+        for name in ("states", "commands", "behaviour_ids"):
+            merged[name].append(arrays[name])
+        merged["trial_index"].append(arrays["trial_index"] + len(trial_scenarios))
+        trial_scenarios += [seed["scenario"] for seed in provenance["trial_seeds"]]
+    for scenario_id in sorted(set(trial_scenarios)):
+        training_scenario(scenario_id)  # ValueError for a held-out arena: never trained on
+    arrays = {name: np.concatenate(chunks) for name, chunks in merged.items()}
+    if len(parts) == 1:
+        provenance = dict(parts[0][1])
+    else:
+        files = []
+        for path, (_, one) in zip(paths, parts, strict=True):
+            files.append({"dataset_file": path.name, **_without_seeds(one)})
+        provenance = {
+            "expert": experts.pop(),
+            "scenarios": sorted({s for _, one in parts for s in one["scenarios"]}),
+            "trials": len(trial_scenarios),
+            "found": sum(one["found"] for _, one in parts),
+            "datasets": files,
+        }
+    return arrays, provenance, trial_scenarios
+
+
+def _without_seeds(provenance: dict) -> dict:
+    return {k: v for k, v in provenance.items() if k != "trial_seeds"}
 
 
 def build_model(torch, arch: str, layers: int, hidden: int):
@@ -97,7 +154,19 @@ def build_model(torch, arch: str, layers: int, hidden: int):
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--dataset", type=Path, required=True)
+    parser.add_argument(
+        "--dataset",
+        type=Path,
+        action="append",
+        required=True,
+        help="a dataset (.npz); again to aggregate several (DAgger's rounds)",
+    )
+    parser.add_argument(
+        "--mirror",
+        action="store_true",
+        help="add each training trial reflected about the arena's centre lines "
+        "(policy/augment.py; docs/departures.md)",
+    )
     parser.add_argument("--arch", choices=("fnn", "lstm"), required=True)
     parser.add_argument("--out", type=Path, required=True, help="NAME.onnx")
     parser.add_argument("--seed", type=int, default=0)
@@ -114,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
         print("train_policy: torch is not installed (pip install -e '.[train]')", file=sys.stderr)
         return 2
     try:
-        arrays, provenance = demos.load(args.dataset)
+        arrays, provenance, trial_scenarios = load_datasets(args.dataset)
     except ValueError as exc:
         print(f"train_policy: {exc}", file=sys.stderr)
         return 2
@@ -128,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.max_trials:
         n_trials = min(n_trials, args.max_trials)
     train_ids, val_ids, test_ids = split_trials(n_trials, args.seed)
-    x_train, y_train = samples(arrays, train_ids, window)
+    x_train, y_train = samples(arrays, train_ids, window, trial_scenarios if args.mirror else None)
     x_val, y_val = samples(arrays, val_ids, window)
     x_test, y_test = samples(arrays, test_ids, window)
     # z-scores from the training split: (S - mean) / std, (C - mean) / std   [000 III.D]
@@ -232,6 +301,10 @@ def main(argv: list[str] | None = None) -> int:
         "stopped_by": stop_reason,
         "seed": args.seed,
         "split": "80/10/10 by trial",
+        "augmentation": "training trials reflected about the arena's centre lines, "
+        "held-out arenas' reflections dropped (policy/augment.py)"
+        if args.mirror
+        else None,
         "trials_train_val_test": [len(train_ids), len(val_ids), len(test_ids)],
         "samples_train_val_test": [len(xt), len(xv), len(xs)],
         "best_val_mae_z": best_mae,
@@ -246,8 +319,9 @@ def main(argv: list[str] | None = None) -> int:
         "command_mean": [float(v) for v in c_mean],
         "command_std": [float(v) for v in c_std],
     }
-    provenance = {k: v for k, v in provenance.items() if k != "trial_seeds"}
-    provenance["dataset_file"] = args.dataset.name
+    provenance = _without_seeds(provenance)
+    if len(args.dataset) == 1:
+        provenance["dataset_file"] = args.dataset[0].name
     name = args.out.stem
     sidecar = make_sidecar(name, args.arch, window, norm, training, provenance)
     write_json_atomic(args.out.with_suffix(".json"), sidecar)

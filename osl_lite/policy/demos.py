@@ -1,6 +1,7 @@
 """Expert demonstrations (000 section III.B.2): S and C at every step of the experts' trials.
 
-Each expert (`moth`, `bayes`) runs on the training scenarios through the trial runner
+Each expert (`moth`, `bayes`) runs on the training scenarios (policy/train_arenas.py:
+trace-train-{a,b,c}-v2 by default, or -v1, and our trace-train-d where asked) through the trial runner
 (`trials.run_trials`, on its executor: all cores by default, or Ray tasks), trial i of a scenario from its start i mod n (the starts
 were drawn at random downwind, sim/scenarios.py) with seed base_seed + i. The trial runner's
 per-trial log is replaced by a `DemoRecorder`, which writes the state S (policy/state.py)
@@ -22,6 +23,7 @@ The loop also logs the frame the search ended on; that step is recorded like the
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
 import os
@@ -38,6 +40,9 @@ from osl_lite.arbiter import BEHAVIOURS_BY_ID
 from osl_lite.behaviours import HeadingIntent
 from osl_lite.config import Motion
 from osl_lite.controller import Decision
+from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
+from osl_lite.policy.dagger import ShadowRecorderFactory
+from osl_lite.policy.runtime import models_dir
 from osl_lite.policy.state import (
     COMMAND_NAMES,
     STATE_NAMES,
@@ -45,7 +50,7 @@ from osl_lite.policy.state import (
     StateFunction,
     command_of,
 )
-from osl_lite.sim.scenarios import get_scenario
+from osl_lite.policy.train_arenas import DEFAULT_ARENAS, training_ids, training_scenario
 from osl_lite.trials import (
     LocalExecutor,
     TrialExecutor,
@@ -55,7 +60,8 @@ from osl_lite.trials import (
 )
 
 EXPERTS: tuple[str, ...] = ("moth", "bayes")
-TRAIN_SCENARIOS: tuple[str, ...] = ("trace-train-a-v1", "trace-train-b-v1", "trace-train-c-v1")
+# the demonstrations' default: 000's arenas at the -v2, as `osl-lite experiment` runs
+TRAIN_SCENARIOS: tuple[str, ...] = training_ids(DEFAULT_ARENAS, DEFAULT_SCENARIO_VERSION)
 DATASET_FORMAT = "osl-lite-demos/1"
 
 
@@ -97,6 +103,15 @@ class RecorderFactory:
         return DemoRecorder(path, self.motion)
 
 
+def train_scenarios(
+    version: int = DEFAULT_SCENARIO_VERSION, arenas: tuple[str, ...] = DEFAULT_ARENAS
+) -> tuple[str, ...]:
+    """The training scenarios trace-train-{arenas} at scenario version `version`."""
+    if version not in SCENARIO_VERSIONS:
+        raise ValueError(f"scenario version must be one of {SCENARIO_VERSIONS}, got {version}")
+    return training_ids(arenas, version)
+
+
 def split_trials(trials: int, scenarios: tuple[str, ...]) -> list[int]:
     """`trials` spread over the scenarios as evenly as can be (the first get one more)."""
     base, extra = divmod(trials, len(scenarios))
@@ -133,12 +148,17 @@ def record(
     workers: int | None = None,
     on_result: Callable[[Any], None] | None = None,
     executor: TrialExecutor | None = None,
+    driver: str | None = None,
 ) -> dict[str, Any]:
     """Run `trials` demonstrations of `expert` over `scenarios` on `executor` (default:
     this machine's `workers` processes) and write the dataset to `out_path`; returns its
-    provenance."""
+    provenance. With a `driver` (a learned method) the driver steers every trial and the
+    expert labels its states in shadow (policy/dagger.py): DAgger's data."""
     if expert not in EXPERTS:
         raise ValueError(f"unknown expert {expert!r}: valid are {', '.join(EXPERTS)}")
+    if driver is not None and not driver.endswith(f"-{expert}"):
+        raise ValueError(f"driver {driver!r} is not a network trained on the {expert} expert")
+    driver_model = None if driver is None else _model_identity(driver)
     if trials < len(scenarios):
         raise ValueError(f"at least one trial per scenario ({len(scenarios)}), got {trials}")
     if executor is not None and workers is not None:
@@ -147,19 +167,24 @@ def record(
     states, commands, ids, trial_index, outcomes, seeds, plumes = [], [], [], [], [], [], {}
     with tempfile.TemporaryDirectory(prefix=".demos-", dir=out_path.parent) as tmp:
         for scenario_id, count in zip(scenarios, split_trials(trials, scenarios), strict=True):
-            scenario = get_scenario(scenario_id)
+            scenario = training_scenario(scenario_id)
             config = controller_config_for(scenario, {})
             logs = Path(tmp) / scenario_id
             logs.mkdir()
+            factory = (
+                RecorderFactory(config.motion)
+                if driver is None
+                else ShadowRecorderFactory(config, expert)
+            )
             results = run_trials(
                 scenario,
-                expert,
+                driver or expert,
                 config,
                 count,
                 base_seed=base_seed,
                 logs_dir=str(logs),
                 on_result=on_result,
-                log_factory=RecorderFactory(config.motion),
+                log_factory=factory,
                 executor=executor,
             )
             plumes[scenario_id] = dataclasses.asdict(scenario.plume)
@@ -181,6 +206,10 @@ def record(
     provenance = {
         "format": DATASET_FORMAT,
         "expert": expert,
+        "driver": driver or expert,
+        "labels": "the expert driving"
+        if driver is None
+        else "the expert in shadow of the driver (DAgger, policy/dagger.py)",
         "scenarios": list(scenarios),
         "trials": trials,
         "base_seed": base_seed,
@@ -193,6 +222,8 @@ def record(
         "t_definition": T_DEFINITION,
         "found": sum(1 for o in outcomes if o == "found"),
     }
+    if driver_model is not None:
+        provenance["driver_model"] = driver_model
     _write_npz_atomic(
         out_path,
         states=np.concatenate(states),
@@ -203,6 +234,19 @@ def record(
         provenance_json=np.array(json.dumps(provenance)),
     )
     return provenance
+
+
+def _model_identity(method: str) -> dict[str, Any]:
+    """The driver's ONNX file: its name, SHA-256 and the datasets it was trained on."""
+    path = models_dir() / f"{method}.onnx"
+    trained_on = json.loads(path.with_suffix(".json").read_text(encoding="utf-8"))["provenance"]
+    files = [trained_on.get("dataset_file")] if "dataset_file" in trained_on else []
+    files += [d["dataset_file"] for d in trained_on.get("datasets", [])]
+    return {
+        "file": path.name,
+        "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+        "trained_on": files,
+    }
 
 
 def _cell(text: str) -> float:
