@@ -379,11 +379,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--arenas",
-        nargs="+",
+        nargs="*",
         choices=("a", "b", "c", "d"),
         default=["a", "b", "c"],
         help="training arenas trace-train-X (default: 000's a b c; d is ours, wind along x: "
         "docs/departures.md)",
+    )
+    p.add_argument(
+        "--random-arenas",
+        type=_bounded_int(0, 100),
+        default=0,
+        help="and the first N drawn arenas trace-train-rNN (ours: osl_lite/policy/train_arenas.py)",
     )
     p.add_argument(
         "--driver",
@@ -950,7 +956,9 @@ def cmd_demos(args: argparse.Namespace) -> int:
     from osl_lite.policy.demos import record, train_scenarios
 
     check_writable_file(args.out, "--out")
-    scenarios = train_scenarios(args.scenario_version, tuple(args.arenas))
+    scenarios = train_scenarios(args.scenario_version, tuple(args.arenas), args.random_arenas)
+    if not scenarios:
+        raise UsageError("no training arenas: give --arenas or --random-arenas")
     if args.trials < len(scenarios):
         raise UsageError(f"--trials must be at least {len(scenarios)} (one per scenario)")
     if args.driver is not None and not args.driver.endswith(f"-{args.expert}"):

@@ -256,3 +256,25 @@ def test_a_dataset_of_a_held_out_arena_is_refused(tmp_path):
     _fake_dataset(bad, ["trace-train-a-v2", "trace-unseen-a-v2"], 5, seed=3)
     with pytest.raises(ValueError, match="trace-unseen-a-v2 is held out"):
         train.load_datasets([bad])
+
+
+def test_the_drawn_arenas_are_seeded_clear_of_the_held_out_ones_and_their_starts_downwind():
+    from osl_lite.policy.train_arenas import RANDOM_ARENA_CLEARANCE_M, random_arena
+
+    first = [random_arena(i) for i in range(8)]
+    assert [s.id for s in first] == [f"trace-train-r{i:02d}-v2" for i in range(8)]
+    assert random_arena(3) == first[3]  # the same draw every time
+    assert training_scenario("trace-train-r05-v2") == first[5]
+    assert random_arena(2, version=1).meander is None and first[2].meander is not None
+    for i, s in enumerate(first):
+        wx, wy = s.background_mps
+        assert (wx != 0) == (i % 2 == 0)  # even: along x, odd: along y
+        sx, sy = s.source_xy_m
+        for start in s.starts:
+            along = ((start.x_m - sx) * wx + (start.y_m - sy) * wy) / 0.05
+            assert 1.5 - 1e-6 <= along <= 3.0 + 0.01
+        for axes in ("", *augment.MIRRORS):
+            assert augment.held_out_clash(s, axes, RANDOM_ARENA_CLEARANCE_M) is None
+    # and the clearance check would see one on a held-out source
+    unseen_a = get_scenario("trace-unseen-a-v2")
+    assert augment.held_out_clash(unseen_a, "", RANDOM_ARENA_CLEARANCE_M) == "trace-unseen-a-v2"

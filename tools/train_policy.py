@@ -229,11 +229,15 @@ def main(argv: list[str] | None = None) -> int:
     history: list[dict] = []
     best_mae, best_epoch, best_state = float("inf"), 0, None
     began = time.monotonic()
+
+    def over_budget() -> bool:
+        return args.max_minutes is not None and time.monotonic() - began > 60 * args.max_minutes
+
     stop_reason = f"the epoch limit ({args.epochs})"
     for epoch in range(1, args.epochs + 1):
         model.train()
         order = torch.randperm(len(xt), generator=generator)
-        total = 0.0
+        total, seen, cut_short = 0.0, 0, False
         for start in range(0, len(xt), BATCH):
             batch = order[start : start + BATCH]
             optimiser.zero_grad()
@@ -242,17 +246,22 @@ def main(argv: list[str] | None = None) -> int:
             loss.backward()
             optimiser.step()
             total += loss.item() * len(batch)
+            seen += len(batch)
+            # a large dataset's epoch may outlast the budget: stop within it (then validate)
+            if (start // BATCH) % 1000 == 999 and over_budget():
+                cut_short = True
+                break
         model.eval()
         with torch.no_grad():
             pred = model(xv)
             val_mse = float(loss_fn(pred, yv))
             val_mae = float((pred - yv).abs().mean())
         history.append(
-            {"epoch": epoch, "train_mse": total / len(xt), "val_mse": val_mse, "val_mae": val_mae}
+            {"epoch": epoch, "train_mse": total / seen, "val_mse": val_mse, "val_mae": val_mae}
         )
         print(
-            f"epoch {epoch:3d}  train MSE {total / len(xt):.4f}  val MSE {val_mse:.4f}  "
-            f"val MAE {val_mae:.4f}",
+            f"epoch {epoch:3d}  train MSE {total / seen:.4f}  val MSE {val_mse:.4f}  "
+            f"val MAE {val_mae:.4f}" + (f"  ({seen} of {len(xt)} samples)" if cut_short else ""),
             flush=True,
         )
         if val_mae < best_mae:
@@ -261,8 +270,10 @@ def main(argv: list[str] | None = None) -> int:
         elif epoch - best_epoch >= args.patience:
             stop_reason = f"early stop: {args.patience} epochs without validation-MAE improvement"
             break
-        if args.max_minutes is not None and time.monotonic() - began > 60 * args.max_minutes:
+        if cut_short or over_budget():
             stop_reason = f"TIME BUDGET: stopped after {args.max_minutes} min (not converged)"
+            if cut_short:
+                stop_reason += f"; epoch {epoch} cut short after {seen} of {len(xt)} samples"
             break
     assert best_state is not None
     model.load_state_dict(best_state)

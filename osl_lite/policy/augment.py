@@ -99,9 +99,11 @@ def mirrored_setup(
     return (sx, sy), (wx, wy)
 
 
-def held_out_clash(scenario: Scenario, axes: str) -> str | None:
+def held_out_clash(
+    scenario: Scenario, axes: str, radius_m: float = HELD_OUT_RADIUS_M
+) -> str | None:
     """The held-out scenario (same version suffix) that this reflection of `scenario`
-    lands on, or None."""
+    ("" for none) lands on, within `radius_m`, or None."""
     (sx, sy), (wx, wy) = mirrored_setup(scenario, axes)
     version = scenario.id.rsplit("-", 1)[-1]
     for other in SCENARIOS.values():
@@ -111,7 +113,7 @@ def held_out_clash(scenario: Scenario, axes: str) -> str | None:
             continue
         (ox, oy), (owx, owy) = _setup(other)
         same_wind = wx * owx + wy * owy >= SAME_WIND_COS
-        if same_wind and math.hypot(sx - ox, sy - oy) < HELD_OUT_RADIUS_M:
+        if same_wind and math.hypot(sx - ox, sy - oy) < radius_m:
             return other.id
     return None
 

@@ -8,7 +8,18 @@ every held-out source with the same wind (trace-unseen-{a,b,c}, trace-table2); t
 were drawn once, uniformly 1.5-2.5 m downwind and within 0.6 m across the jet
 (numpy.random.default_rng(11): distance, offset, yaw in turn, 8 times), as 000's are "random downwind".
 
-It is built from the scenario module's own constructors (`_trace` and `version_2`),
+trace-train-rNN (NN = 00, 01, ...) are ours too: the same arena with a source and a wind
+drawn at random (`random_arena`), so that where the source is, and so which way to go
+from a position, varies across the training data, and the networks cannot tell the way
+by position alone (000's S holds the absolute x and y). Each is drawn from
+numpy.random.default_rng(RANDOM_ARENA_SEED + NN): the wind towards +-x (even NN) or +-y
+(odd NN), the
+source uniform where the fan fits upwind of it and starts 1.5-3 m downwind fit inside the
+walls, redrawn while the source or a mirror image of it (policy/augment.py) stands
+within RANDOM_ARENA_CLEARANCE_M of a held-out source of the same wind; 8 starts
+uniformly 1.5-3 m downwind (less where the wall is nearer), within 0.6 m across the jet, yaw uniform.
+
+They are built from the scenario module's own constructors (`_trace` and `version_2`),
 so it is the trace arena in every value but the source, the wind and the starts; it is
 not in the scenario registry (`osl-lite experiment` does not run on it), only here.
 """
@@ -17,6 +28,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from osl_lite.sim.scenarios import (
     V2_TRACE_NOISE_GAIN,
     Scenario,
@@ -24,6 +37,13 @@ from osl_lite.sim.scenarios import (
     get_scenario,
     version_2,
 )
+
+RANDOM_ARENA_SEED = 2000
+RANDOM_ARENA_CLEARANCE_M = 1.5  # from every held-out source of the same wind [m]
+_WALL_CLEARANCE_M = 0.45  # a start's distance from a wall at least [m]: the 0.22 m disc and more
+_START_RANGE_M = (1.5, 3.0)  # a start's distance downwind of the source [m]
+_START_ACROSS_M = 0.6  # a start's offset across the jet at most [m]
+_SOURCE_UPWIND_M = 0.5  # the source's distance from the upwind wall at least: fan room [m]
 
 BASES: dict[str, str] = {
     "a": "trace-train-a",
@@ -54,6 +74,71 @@ TRACE_TRAIN_D_V2 = version_2(TRACE_TRAIN_D_V1, V2_TRACE_NOISE_GAIN)
 _EXTRA: dict[str, Scenario] = {s.id: s for s in (TRACE_TRAIN_D_V1, TRACE_TRAIN_D_V2)}
 
 
+def random_arena(index: int, version: int = 2) -> Scenario:
+    """trace-train-r{index:02d}-v{version}: the trace arena, source, wind and starts drawn
+    (module docstring)."""
+    from osl_lite.policy.augment import MIRRORS, held_out_clash
+
+    x_min, x_max = TRACE_TRAIN_D_V1.arena.x_min_m, TRACE_TRAIN_D_V1.arena.x_max_m
+    y_min, y_max = TRACE_TRAIN_D_V1.arena.y_min_m, TRACE_TRAIN_D_V1.arena.y_max_m
+    rng = np.random.default_rng(RANDOM_ARENA_SEED + index)
+    scenario_id = f"trace-train-r{index:02d}-v{version}"
+    while True:
+        # even NN: a wind along x, odd: along y, so half the arenas blow along each axis
+        heading = float(rng.choice([0.0, math.pi] if index % 2 == 0 else [0.5, -0.5]))
+        heading *= 1.0 if index % 2 == 0 else math.pi
+        dx, dy = round(math.cos(heading)), round(math.sin(heading))
+        c = _WALL_CLEARANCE_M
+        near = _START_RANGE_M[0]
+        # along the wind: room for the fan upwind and the nearest starts downwind
+        if dx:
+            lo, hi = (
+                (x_min + _SOURCE_UPWIND_M, x_max - near - c)
+                if dx > 0
+                else (
+                    x_min + near + c,
+                    x_max - _SOURCE_UPWIND_M,
+                )
+            )
+            sx, sy = rng.uniform(lo, hi), rng.uniform(y_min + c + 0.6, y_max - c - 0.6)
+        else:
+            lo, hi = (
+                (y_min + _SOURCE_UPWIND_M, y_max - near - c)
+                if dy > 0
+                else (
+                    y_min + near + c,
+                    y_max - _SOURCE_UPWIND_M,
+                )
+            )
+            sx, sy = rng.uniform(x_min + c + 0.6, x_max - c - 0.6), rng.uniform(lo, hi)
+        sx, sy = round(float(sx), 2), round(float(sy), 2)
+        # the room downwind of the source, to the wall less the clearance
+        if dx:
+            room = (x_max - c - sx) if dx > 0 else (sx - x_min - c)
+        else:
+            room = (y_max - c - sy) if dy > 0 else (sy - y_min - c)
+        starts = []
+        while len(starts) < 8:
+            d = rng.uniform(_START_RANGE_M[0], min(_START_RANGE_M[1], room))
+            across = rng.uniform(-_START_ACROSS_M, _START_ACROSS_M)
+            yaw = rng.uniform(-math.pi, math.pi)
+            x, y = sx + dx * d - dy * across, sy + dy * d + dx * across  # downwind
+            if x_min + c <= x <= x_max - c and y_min + c <= y <= y_max - c:
+                starts.append((round(float(x), 2), round(float(y), 2), round(float(yaw), 2)))
+        base = _trace(
+            scenario_id.removesuffix(f"-v{version}") + "-v1",
+            f"ours (policy/train_arenas.py): 4 x 9 m arena, source ({sx:g}, {sy:g}), drawn",
+            (sx, sy),
+            heading,
+            tuple(starts),
+        )
+        clear = all(
+            held_out_clash(base, axes, RANDOM_ARENA_CLEARANCE_M) is None for axes in ("", *MIRRORS)
+        )
+        if clear:
+            return base if version == 1 else version_2(base, V2_TRACE_NOISE_GAIN)
+
+
 def training_scenario(scenario_id: str) -> Scenario:
     """A training arena by id (trace-train-{a,b,c,d}-v{1,2}); ValueError for a held-out
     one (trace-unseen-*, trace-table2-*), which no dataset may hold."""
@@ -61,6 +146,9 @@ def training_scenario(scenario_id: str) -> Scenario:
         raise ValueError(f"{scenario_id} is held out: the networks are never trained on it")
     if scenario_id in _EXTRA:
         return _EXTRA[scenario_id]
+    if scenario_id.startswith("trace-train-r"):
+        index, version = scenario_id.removeprefix("trace-train-r").split("-v")
+        return random_arena(int(index), int(version))
     return get_scenario(scenario_id)
 
 
