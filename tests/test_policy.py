@@ -215,6 +215,14 @@ def test_a_tiny_seeded_training_run_lowers_its_loss(tmp_path):
     losses = training["train_mse_by_epoch"]
     assert len(losses) == 4 and losses[-1] < losses[0]
     PolicyModel.load(out)  # what it exported passes the contract
+    # --mirror: the training trials again, reflected (train-c's x reflection dropped)
+    mirrored = tmp_path / "fnn-mirrored.onnx"
+    argv = ["--dataset", str(dataset), "--arch", "fnn", "--out", str(mirrored), "--epochs", "1"]
+    assert train.main([*argv, "--hidden", "16", "--layers", "2", "--mirror"]) == 0
+    with_mirrors = json.loads(mirrored.with_suffix(".json").read_text())["training"]
+    plain, more = training["samples_train_val_test"], with_mirrors["samples_train_val_test"]
+    assert more[1:] == plain[1:]  # validation and test are not reflected
+    assert 3 * plain[0] < more[0] < 4 * plain[0] and with_mirrors["augmentation"]
 
 
 # ------------------------------------------------------------------------ the contract

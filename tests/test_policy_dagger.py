@@ -80,6 +80,10 @@ def test_osl_lite_demos_records_the_scenario_version_and_arenas_asked_for(tmp_pa
     assert list(provenance["plume_model"]) == ["trace-train-d-v1"]
     assert main([*argv, "--trials", "3", "--driver", "fnn-bayes"]) == 2
     assert "--driver fnn-bayes is not trained on the moth expert" in capsys.readouterr().err
+    assert main([*argv, "--trials", "1", "--arenas", "--random-arenas", "1"]) == 0
+    assert demos.load(out)[1]["scenarios"] == ["trace-train-r00-v2"]
+    assert main([*argv, "--trials", "1", "--arenas"]) == 2
+    assert "no training arenas" in capsys.readouterr().err
 
 
 def test_trace_train_d_is_the_trace_arena_with_the_wind_along_x():
