@@ -158,7 +158,7 @@ def test_experiment_progress_names_the_cell(capsys, monkeypatch, tmp_path, short
     drawn = terminal.getvalue()
     methods = ["moth", "bayes", "fnn-moth", "lstm-moth", "fnn-bayes", "lstm-bayes"]
     for number, method in enumerate(methods, 1):
-        assert f"cell {number}/6 trace-table2-v1 / {method}" in drawn
+        assert f"cell {number}/6 trace-table2-v2 / {method}" in drawn  # -v2: the default
     assert "12/12 " in drawn
     assert [c["method"] for c in json.loads(path.read_text())["cells"]] == methods
 

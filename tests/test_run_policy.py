@@ -118,14 +118,30 @@ def test_a_learned_method_runs_on_the_emulated_robot(tmp_path, method):
     assert math.hypot(x - float(match[1]), y - float(match[2])) < 0.05
 
 
+class TowardsTheWall:
+    """fnn-moth's planner stand-in: C towards +x, at the east wall, whatever it sees (the
+    shipped network's heading this far outside its arenas is no fact to rely on)."""
+
+    def reset(self) -> None:
+        pass
+
+    def update(self, percept):
+        from osl_lite.perception.percept import Plan
+
+        return Plan(policy_command_xy_mps=(0.15, 0.0))
+
+
 def test_near_the_wall_without_the_laser_the_learned_method_hits_it(tmp_path):
-    """The control for the test below: the same start with no --laser, so no guard."""
+    """The control for the test below: the same start with no --laser, so no guard; the
+    learned method's rows with a policy that heads at the wall."""
+    controller = Controller(CONFIG, "fnn-moth")
+    controller._planner = TowardsTheWall()
     with running_emulator(start_pose=NEAR_WALL) as emulator:
         search(
             emulator,
             tmp_path / "run",
             time_limit_s=RUN_S,
-            controller=Controller(CONFIG, "fnn-moth"),
+            controller=controller,
             start_pose=NEAR_WALL,
         )
         collisions = emulator.env.robot.collisions
