@@ -270,23 +270,37 @@ def scenario_statistics(
     z_m = scenario.sensors.mq3.inlet_height_m
     dt_s = scenario.control_period_s
     series = []
+    directions = []  # the wind's direction at the probes [rad], (samples, points) per seed
     for seed in range(seeds):
         rng = np.random.default_rng(seed)
         wind = make_wind(scenario)
         wind.reset(rng)
         plume = PuffPlume(scenario.plume)
         plume.spin_up(wind, scenario.arena, rng)
-        rows = []
+        rows, angles = [], []
         for _ in range(round(duration_s / dt_s)):
             wind.step(dt_s, rng)
             plume.step(dt_s, wind, scenario.arena, rng)
             rows.append(plume.concentration_field(px, py, z_m))
+            u = wind.velocity_array(px, py)
+            angles.append(np.arctan2(u[1], u[0]))
         series.append(np.array(rows))
+        directions.append(np.array(angles))
         if on_seed is not None:
             on_seed(seed)
     summary = summarise(series, points)
+    spread = circular_std_deg(np.concatenate(directions, axis=0))
+    for point, std_deg in zip(summary["points"], spread, strict=True):
+        point["wind_direction_std_deg"] = float(std_deg)
     summary.update(scenario=scenario.id, seeds=seeds, duration_s=duration_s)
     return summary
+
+
+def circular_std_deg(angles_rad: np.ndarray) -> np.ndarray:
+    """The circular standard deviation sqrt(-2 ln R) [deg] of each column of angles, R the
+    length of the mean unit vector: what an anemometer's direction spread means."""
+    r = np.hypot(np.cos(angles_rad).mean(axis=0), np.sin(angles_rad).mean(axis=0))
+    return np.degrees(np.sqrt(-2.0 * np.log(np.clip(r, 1e-12, 1.0))))
 
 
 def format_points(summary: dict) -> str:
@@ -295,12 +309,12 @@ def format_points(summary: dict) -> str:
         f"{summary['scenario']}, {summary['seeds']} seeds x {summary['duration_s']:.0f} s; "
         f"intermittency threshold {summary['threshold']:.4g} mg/m^3 "
         f"({INTERMITTENCY_FRACTION} x median peak at the first probe)",
-        "| probe (m) | C / C(first) | mean C (mg/m^3) | intermittency |",
-        "|---|---|---|---|",
+        "| probe (m) | C / C(first) | mean C (mg/m^3) | intermittency | wind direction std (deg) |",
+        "|---|---|---|---|---|",
     ]
     for p in summary["points"]:
         lines.append(
             f"| ({p['x_m']:.2f}, {p['y_m']:.2f}) | {p['mean_c_norm']:.3f} | {p['mean_c']:.3g} | "
-            f"{p['intermittency']:.3f} |"
+            f"{p['intermittency']:.3f} | {p['wind_direction_std_deg']:.1f} |"
         )
     return "\n".join(lines)
