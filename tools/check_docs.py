@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import importlib
 import json
 import re
@@ -141,12 +142,12 @@ def command_line() -> str:
     return "\n".join(lines)
 
 
-def fusion_table3() -> str:
-    """001 Table 3 beside results/fusion-table3.json."""
+def fusion_table3(path: str = "results/fusion-table3.json", version: int = 1) -> str:
+    """001 Table 3 beside `path`, run on the -v{version} scenarios."""
     from osl_lite.experiments import FUSION_TABLE3
 
-    ours = _cells("results/fusion-table3.json")
-    airflow = {"fusion-laminar-v1": "Laminar", "fusion-turbulent-v1": "Turbulent"}
+    experiment = FUSION_TABLE3.at_version(version)
+    ours = _cells(path)
     label = {
         "olfaction": "Olfaction-only",
         "vision": "Vision-only",
@@ -158,11 +159,11 @@ def fusion_table3() -> str:
         "| Distance (m), ours | Path efficiency, ours (median of successes) |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for cell in FUSION_TABLE3.cells:
-        paper, s = FUSION_TABLE3.paper[cell], ours[cell]
+    for cell in experiment.cells:
+        paper, s = experiment.paper[cell], ours[cell]
         efficiency = s.get("median_path_efficiency")
         lines.append(
-            f"| {airflow[cell[0]]} | {label[cell[1]]} | {paper.successes}/{paper.trials} "
+            f"| {_airflow(cell[0])} | {label[cell[1]]} | {paper.successes}/{paper.trials} "
             f"| {_found(s)}/{s['trials']} | {paper.mean_time_s:.1f} | {s['mean_time_s']:.1f} "
             f"| {s['mean_time_success_s']:.1f} | {paper.mean_distance_m:.1f} "
             f"| {s['mean_distance_m']:.1f} | {'-' if efficiency is None else f'{efficiency:.2f}'} |"
@@ -170,7 +171,72 @@ def fusion_table3() -> str:
     return "\n".join(lines)
 
 
-_AIRFLOW = {"fusion-laminar-v1": "Laminar", "fusion-turbulent-v1": "Turbulent"}
+def _airflow(scenario_id: str) -> str:
+    """ "Laminar" or "Turbulent" for a fusion scenario of either version."""
+    return scenario_id.split("-")[1].capitalize()
+
+
+ARENA_STATS = (
+    "fusion-laminar-v1",
+    "fusion-laminar-v2",
+    "fusion-turbulent-v1",
+    "fusion-turbulent-v2",
+    "trace-table2-v1",
+    "trace-table2-v2",
+)
+
+
+def _span(points: list[dict[str, Any]], key: str, digits: int) -> str:
+    """min-max of one statistic over the points."""
+    values = [p[key] for p in points]
+    return f"{min(values):.{digits}f}-{max(values):.{digits}f}"
+
+
+def arena_patchiness() -> str:
+    """How patchy each arena's plume is, from results/plume-stats-ID.json (`osl-lite
+    plume-stats --scenario ID`): the three probes on the source-to-start-0 line, then the
+    starts."""
+    lines = [
+        "| scenario | intermittency at 25 / 50 / 75 % of the way to start 0 "
+        "| intermittency at the starts | wind direction std at the starts (deg) "
+        "| mean C at the starts / C(25 %) |",
+        "|---|---|---|---|---|",
+    ]
+    for scenario_id in ARENA_STATS:
+        points = _load(f"results/plume-stats-{scenario_id}.json")["points"]
+        line, starts = points[:3], points[3:]
+        span = functools.partial(_span, starts)
+
+        on_line = " / ".join(f"{p['intermittency']:.2f}" for p in line)
+        lines.append(
+            f"| {scenario_id} | {on_line} "
+            f"| {span('intermittency', 2)} | {span('wind_direction_std_deg', 0)} "
+            f"| {span('mean_c_norm', 2)} |"
+        )
+    return "\n".join(lines)
+
+
+def results_by_plume() -> str:
+    """001 Table 3: the paper, ours on the -v1 wind and ours on the -v2 meander."""
+    from osl_lite.experiments import FUSION_TABLE3
+
+    v1 = _cells("results/fusion-table3.json")
+    v2 = _cells("results/v2/fusion-table3.json")
+    lines = [
+        "| Airflow | Method | paper: success, mean time | ours, -v1 wind | ours, -v2 meander |",
+        "|---|---|---|---|---|",
+    ]
+    for cell in FUSION_TABLE3.cells:
+        paper = FUSION_TABLE3.paper[cell]
+        a, b = v1[cell], v2[(cell[0].removesuffix("-v1") + "-v2", cell[1])]
+        lines.append(
+            f"| {_airflow(cell[0])} | {cell[1]} | {paper.successes}/{paper.trials}, "
+            f"{paper.mean_time_s:.1f} s | {_pct(a)}, {a['mean_time_s']:.1f} s "
+            f"| {_pct(b)}, {b['mean_time_s']:.1f} s |"
+        )
+    return "\n".join(lines)
+
+
 _FUSION_LABEL = {
     "olfaction": "Olfaction-only",
     "vision": "Vision-only",
@@ -179,24 +245,25 @@ _FUSION_LABEL = {
 }
 
 
-def fusion_bayes_table() -> str:
-    """fusion-bayes beside 001's three methods and Table 3, from results/fusion-bayes.json."""
+def fusion_bayes_table(path: str = "results/fusion-bayes.json", version: int = 1) -> str:
+    """fusion-bayes beside 001's three methods and Table 3, from `path` (-v{version})."""
     from osl_lite.experiments import FUSION_BAYES
 
-    ours = _cells("results/fusion-bayes.json")
+    experiment = FUSION_BAYES.at_version(version)
+    ours = _cells(path)
     lines = [
         "| Airflow | Method | Success, paper | Success, ours | Mean time (s), paper "
         "| Mean time (s), ours | Mean time of successes (s) | Distance (m) "
         "| Path efficiency (median of successes) | Outcomes |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for cell in FUSION_BAYES.cells:
-        paper, s = FUSION_BAYES.paper.get(cell), ours[cell]
+    for cell in experiment.cells:
+        paper, s = experiment.paper.get(cell), ours[cell]
         efficiency = s.get("median_path_efficiency")
         success_time = s["mean_time_success_s"]
         outcomes = ", ".join(f"{k} {v}" for k, v in s["outcomes"].items() if v)
         lines.append(
-            f"| {_AIRFLOW[cell[0]]} | {_FUSION_LABEL[cell[1]]} "
+            f"| {_airflow(cell[0])} | {_FUSION_LABEL[cell[1]]} "
             f"| {f'{paper.successes}/{paper.trials}' if paper else '-'} "
             f"| {_found(s)}/{s['trials']} | {f'{paper.mean_time_s:.1f}' if paper else '-'} "
             f"| {s['mean_time_s']:.1f} | {'-' if success_time is None else f'{success_time:.1f}'} "
@@ -212,13 +279,13 @@ FUSION_BAYES_TIME_CUT = 0.20  # mean search time at least 20 % below fusion's
 FUSION_BAYES_EFFICIENCY = 0.75  # median path efficiency of the successes
 
 
-def fusion_bayes_targets() -> str:
-    """The targets of fusion-bayes, answered from results/fusion-bayes.json."""
-    ours = _cells("results/fusion-bayes.json")
+def fusion_bayes_targets(path: str = "results/fusion-bayes.json", version: int = 1) -> str:
+    """The targets of fusion-bayes, answered from `path` (-v{version})."""
+    ours = _cells(path)
     success, speed, efficiency = [], [], []
-    for scenario, airflow in _AIRFLOW.items():
+    for scenario in (f"fusion-laminar-v{version}", f"fusion-turbulent-v{version}"):
         fb, f = ours[scenario, "fusion-bayes"], ours[scenario, "fusion"]
-        word = airflow.lower()
+        word = _airflow(scenario).lower()
         rate = round(100 * fb["success_rate"])
         short = FUSION_BAYES_SUCCESS_PERCENT - rate
         success.append(
@@ -294,9 +361,7 @@ def _sweep_table(name: str) -> str:
         point = " | ".join(_override_text(cell["overrides"][k]) for k in keys)
         by_point.setdefault(point, {})[cell["scenario"]] = cell
     scenarios = list(dict.fromkeys(c["scenario"] for c in summary["cells"]))
-    header = " | ".join(
-        f"{_AIRFLOW.get(sc, sc)}: success, mean time, efficiency" for sc in scenarios
-    )
+    header = " | ".join(f"{_airflow(sc)}: success, mean time, efficiency" for sc in scenarios)
     lines = [
         f"| {' | '.join(f'`{k}`' for k in keys)} | {header} |",
         "|" + "---|" * (len(keys) + len(scenarios)),
@@ -379,10 +444,10 @@ FUSION_TARGET_PERCENT = 95
 UNSEEN_TARGET_PERCENT = 90
 
 
-def fusion_targets() -> str:
-    """What the foundation issue asks of Table 3, answered from results/fusion-table3.json."""
-    ours = _cells("results/fusion-table3.json")
-    airflows = ("fusion-laminar-v1", "fusion-turbulent-v1")
+def fusion_targets(path: str = "results/fusion-table3.json", version: int = 1) -> str:
+    """What the foundation issue asks of Table 3, answered from `path` (-v{version})."""
+    ours = _cells(path)
+    airflows = (f"fusion-laminar-v{version}", f"fusion-turbulent-v{version}")
 
     def rate(scenario: str, method: str) -> int:
         return round(100 * ours[scenario, method]["success_rate"])
@@ -764,9 +829,23 @@ GENERATORS: dict[tuple[str, str], Callable[[], str]] = {
     ("README.md", "command-line"): command_line,
     ("docs/results.md", "fusion-table3"): fusion_table3,
     ("docs/results.md", "fusion-targets"): fusion_targets,
+    ("docs/results.md", "fusion-table3-v2"): lambda: fusion_table3(
+        "results/v2/fusion-table3.json", 2
+    ),
+    ("docs/results.md", "fusion-targets-v2"): lambda: fusion_targets(
+        "results/v2/fusion-table3.json", 2
+    ),
+    ("README.md", "results-by-plume"): results_by_plume,
+    ("docs/plume.md", "arena-patchiness"): arena_patchiness,
     ("docs/results.md", "fusion-sensitivity"): fusion_sensitivity,
     ("docs/fusion-bayes.md", "fusion-bayes"): fusion_bayes_table,
     ("docs/fusion-bayes.md", "fusion-bayes-targets"): fusion_bayes_targets,
+    ("docs/fusion-bayes.md", "fusion-bayes-v2"): lambda: fusion_bayes_table(
+        "results/v2/fusion-bayes.json", 2
+    ),
+    ("docs/fusion-bayes.md", "fusion-bayes-targets-v2"): lambda: fusion_bayes_targets(
+        "results/v2/fusion-bayes.json", 2
+    ),
     ("docs/fusion-bayes.md", "fusion-bayes-behaviours"): fusion_bayes_behaviours,
     ("docs/fusion-bayes.md", "sweep-fusion-bayes-parts"): lambda: _sweep_table(
         "fusion-bayes-parts"

@@ -34,7 +34,7 @@ from osl_lite.sim.env import OslEnv
 from osl_lite.sim.scenarios import get_scenario
 from osl_lite.trials import controller_config_for
 
-BENCH_SCENARIO = "fusion-turbulent-v1"
+BENCH_SCENARIO = "fusion-turbulent-v2"  # the meandering wind (issue 9: factor >= 100)
 BENCH_SEEDS = (0, 1, 2, 3, 4)  # one trial from each start pose
 
 
