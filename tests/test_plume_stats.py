@@ -44,7 +44,7 @@ def test_the_small_meander_keeps_the_plume_on_its_axis():
 
 def test_the_threshold_is_the_stated_fraction_of_the_median_peak(large):
     assert large["threshold"] > 0.0
-    assert INTERMITTENCY_FRACTION == 0.01
+    assert INTERMITTENCY_FRACTION == 0.001  # fitted at (20, 0): docs/plume.md
     assert {"points", "threshold", "crosswind_profile", "seeds", "setting"} <= set(large)
     assert set(large["points"][0]) == {"x_m", "y_m", "mean_c", "mean_c_norm", "intermittency"}
 

@@ -17,12 +17,15 @@ Statistics at each probe point p, over every seed's samples (one every `sample_s
 
     threshold = INTERMITTENCY_FRACTION x median over seeds of max_t C(10, 0, t)
 
-i.e. a fixed fraction (1 %) of the median centreline peak at the first probe. REFERENCE
+i.e. a fixed fraction (0.1 %) of the median centreline peak at the first probe. REFERENCE
 holds pompy 0.1.1's values at these settings from issue 9 (20 seeds; its threshold rule
-was "a fraction of the median centreline peak", the fraction not recorded). Run side by
-side with this exact rule (pompy, use_original_noise_updates, dt 0.01 s, 2 seeds of 200 s,
-docs/plume.md), pompy's intermittency is 0.034 at (20, 0), 0.013 at (30, 0) and
-0.001-0.014 at (20, +-5): the same size as ours.
+was "a fraction of the median centreline peak", the fraction not recorded). The fraction
+is the one unknown of the rule, so it is fitted on one point and the others test it: at
+0.1 % our intermittency at (20, 0) is the reference's 0.043 (20 seeds), and (30, 0) and
+(20, +-5) come out 0.031-0.038 against the reference's 0.03-0.042 (docs/plume.md). At the
+1 % used before, pompy run side by side (use_original_noise_updates, dt 0.01 s, 2 seeds
+of 200 s) gave 0.034 at (20, 0), 0.013 at (30, 0) and 0.001-0.014 at (20, +-5), the same
+size as ours at 1 %: the reference's fraction was smaller.
 """
 
 from __future__ import annotations
@@ -40,7 +43,8 @@ from osl_lite.sim.meander import LARGE_MEANDER, MeanderingWind, MeanderParams, u
 from osl_lite.sim.plume import PlumeParams, PuffPlume
 from osl_lite.sim.scenarios import Scenario, make_wind
 
-INTERMITTENCY_FRACTION = 0.01  # threshold as a fraction of the median centreline peak [-]
+# threshold as a fraction of the median centreline peak [-], fitted at (20, 0) (docstring)
+INTERMITTENCY_FRACTION = 0.001
 FARRELL_POINTS_M: tuple[tuple[float, float], ...] = (
     (10.0, 0.0),
     (20.0, 0.0),
