@@ -158,9 +158,12 @@ def test_experiment_progress_names_the_cell(capsys, monkeypatch, tmp_path, short
     drawn = terminal.getvalue()
     methods = ["moth", "bayes", "fnn-moth", "lstm-moth", "fnn-bayes", "lstm-bayes"]
     for number, method in enumerate(methods, 1):
-        assert f"cell {number}/6 trace-table2-v1 / {method}" in drawn
+        assert f"cell {number}/6 trace-table2-v2 / {method}" in drawn  # -v2 by default
     assert "12/12 " in drawn
-    assert [c["method"] for c in json.loads(path.read_text())["cells"]] == methods
+    written = json.loads(path.read_text())
+    assert [c["method"] for c in written["cells"]] == methods
+    assert written["scenario_version"] == 2
+    assert {c["scenario"] for c in written["cells"]} == {"trace-table2-v2"}
 
 
 def test_bench_names_each_figure_prints_them_and_writes_the_json(capsys, monkeypatch, tmp_path):
