@@ -520,12 +520,14 @@ def _per_start_means(summary: dict[str, Any], successes_only: bool) -> list[floa
     return [statistics.mean(by_start[k]) for k in sorted(by_start)]
 
 
-def trace_table2() -> str:
-    """000 Table II beside results/trace-table2-10.json and results/trace-table2-100.json."""
-    from osl_lite.experiments import TRACE_TABLE2
+def trace_table2(folder: str = "results", version: int = 1) -> str:
+    """000 Table II beside FOLDER/trace-table2-10.json and FOLDER/trace-table2-100.json,
+    run on the -v{version} scenarios."""
+    from osl_lite.experiments import TRACE_TABLE2 as TRACE_TABLE2_V1
 
-    ten = _cells("results/trace-table2-10.json")
-    hundred = _cells("results/trace-table2-100.json")
+    TRACE_TABLE2 = TRACE_TABLE2_V1.at_version(version)
+    ten = _cells(f"{folder}/trace-table2-10.json")
+    hundred = _cells(f"{folder}/trace-table2-100.json")
     label = {
         "moth": "Moth-inspired",
         "bayes": "Bayesian-inference",
@@ -576,13 +578,15 @@ def trace_table2() -> str:
     return "\n".join(lines)
 
 
-def trace_unseen() -> str:
-    """The experts in 000's unseen environments, from results/trace-unseen-100.json."""
+def trace_unseen(path: str = "results/trace-unseen-100.json", version: int = 1) -> str:
+    """The experts in 000's unseen environments, from `path` (-v{version})."""
     from osl_lite.experiments import TRACE_UNSEEN
     from osl_lite.sim.scenarios import get_scenario
 
-    cells = _cells("results/trace-unseen-100.json")
-    shown = [c for c in TRACE_UNSEEN.cells if c in cells]  # the methods the results hold
+    cells = _cells(path)
+    shown = [
+        c for c in TRACE_UNSEEN.at_version(version).cells if c in cells
+    ]  # the methods the results hold
     scenarios = sorted({scenario for scenario, _ in shown})
     methods = sorted({m for _, m in shown}, key=[m for _, m in shown].index)
     lines = [
