@@ -523,9 +523,9 @@ def _per_start_means(summary: dict[str, Any], successes_only: bool) -> list[floa
 def trace_table2(folder: str = "results", version: int = 1) -> str:
     """000 Table II beside FOLDER/trace-table2-10.json and FOLDER/trace-table2-100.json,
     run on the -v{version} scenarios."""
-    from osl_lite.experiments import TRACE_TABLE2 as TRACE_TABLE2_V1
+    from osl_lite.experiments import TRACE_TABLE2
 
-    TRACE_TABLE2 = TRACE_TABLE2_V1.at_version(version)
+    experiment = TRACE_TABLE2.at_version(version)
     ten = _cells(f"{folder}/trace-table2-10.json")
     hundred = _cells(f"{folder}/trace-table2-100.json")
     label = {
@@ -535,7 +535,7 @@ def trace_table2(folder: str = "results", version: int = 1) -> str:
         "lstm-moth": "LSTM-Moth",
     }
     # the cells the paper has a row for and the results hold (the Bayesian networks have none)
-    shown = [c for c in TRACE_TABLE2.cells if c in TRACE_TABLE2.paper and c in ten and c in hundred]
+    shown = [c for c in experiment.cells if c in experiment.paper and c in ten and c in hundred]
     lines = [
         "| Method | Success, paper | Success, ours 10 / 100 | Mean time (s), paper "
         "| Mean time (s), ours 10 / 100 | Std (s), paper | Std (s), ours 10 / 100 "
@@ -543,7 +543,7 @@ def trace_table2(folder: str = "results", version: int = 1) -> str:
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for cell in shown:
-        paper, a, b = TRACE_TABLE2.paper[cell], ten[cell], hundred[cell]
+        paper, a, b = experiment.paper[cell], ten[cell], hundred[cell]
         half = len(paper.test_times_s) // 2
         paper_starts = (
             statistics.mean(paper.test_times_s[:half]),
@@ -569,8 +569,8 @@ def trace_table2(folder: str = "results", version: int = 1) -> str:
                 f"{b['mean_time_success_s']:.1f} s, std {b['std_time_success_s']:.1f}."
             )
     excess = "; ".join(
-        f"{cell[1]} {ten[cell]['mean_time_s'] - TRACE_TABLE2.paper[cell].mean_time_s:+.1f} s "
-        f"(10 trials), {hundred[cell]['mean_time_s'] - TRACE_TABLE2.paper[cell].mean_time_s:+.1f}"
+        f"{cell[1]} {ten[cell]['mean_time_s'] - experiment.paper[cell].mean_time_s:+.1f} s "
+        f"(10 trials), {hundred[cell]['mean_time_s'] - experiment.paper[cell].mean_time_s:+.1f}"
         " s (100)"
         for cell in shown
     )
