@@ -17,12 +17,15 @@ Statistics at each probe point p, over every seed's samples (one every `sample_s
 
     threshold = INTERMITTENCY_FRACTION x median over seeds of max_t C(10, 0, t)
 
-i.e. a fixed fraction (1 %) of the median centreline peak at the first probe. REFERENCE
+i.e. a fixed fraction (0.1 %) of the median centreline peak at the first probe. REFERENCE
 holds pompy 0.1.1's values at these settings from issue 9 (20 seeds; its threshold rule
-was "a fraction of the median centreline peak", the fraction not recorded). Run side by
-side with this exact rule (pompy, use_original_noise_updates, dt 0.01 s, 2 seeds of 200 s,
-docs/plume.md), pompy's intermittency is 0.034 at (20, 0), 0.013 at (30, 0) and
-0.001-0.014 at (20, +-5): the same size as ours.
+was "a fraction of the median centreline peak", the fraction not recorded). The fraction
+is the one unknown of the rule, so it is fitted on one point and the others test it: at
+0.1 % our intermittency at (20, 0) is the reference's 0.043 (20 seeds), and (30, 0) and
+(20, +-5) come out 0.031-0.038 against the reference's 0.03-0.042 (docs/plume.md). At the
+1 % used before, pompy run side by side (use_original_noise_updates, dt 0.01 s, 2 seeds
+of 200 s) gave 0.034 at (20, 0), 0.013 at (30, 0) and 0.001-0.014 at (20, +-5), the same
+size as ours at 1 %: the reference's fraction was smaller.
 """
 
 from __future__ import annotations
@@ -40,7 +43,8 @@ from osl_lite.sim.meander import LARGE_MEANDER, MeanderingWind, MeanderParams, u
 from osl_lite.sim.plume import PlumeParams, PuffPlume
 from osl_lite.sim.scenarios import Scenario, make_wind
 
-INTERMITTENCY_FRACTION = 0.01  # threshold as a fraction of the median centreline peak [-]
+# threshold as a fraction of the median centreline peak [-], fitted at (20, 0) (docstring)
+INTERMITTENCY_FRACTION = 0.001
 FARRELL_POINTS_M: tuple[tuple[float, float], ...] = (
     (10.0, 0.0),
     (20.0, 0.0),
@@ -270,23 +274,37 @@ def scenario_statistics(
     z_m = scenario.sensors.mq3.inlet_height_m
     dt_s = scenario.control_period_s
     series = []
+    directions = []  # the wind's direction at the probes [rad], (samples, points) per seed
     for seed in range(seeds):
         rng = np.random.default_rng(seed)
         wind = make_wind(scenario)
         wind.reset(rng)
         plume = PuffPlume(scenario.plume)
         plume.spin_up(wind, scenario.arena, rng)
-        rows = []
+        rows, angles = [], []
         for _ in range(round(duration_s / dt_s)):
             wind.step(dt_s, rng)
             plume.step(dt_s, wind, scenario.arena, rng)
             rows.append(plume.concentration_field(px, py, z_m))
+            u = wind.velocity_array(px, py)
+            angles.append(np.arctan2(u[1], u[0]))
         series.append(np.array(rows))
+        directions.append(np.array(angles))
         if on_seed is not None:
             on_seed(seed)
     summary = summarise(series, points)
+    spread = circular_std_deg(np.concatenate(directions, axis=0))
+    for point, std_deg in zip(summary["points"], spread, strict=True):
+        point["wind_direction_std_deg"] = float(std_deg)
     summary.update(scenario=scenario.id, seeds=seeds, duration_s=duration_s)
     return summary
+
+
+def circular_std_deg(angles_rad: np.ndarray) -> np.ndarray:
+    """The circular standard deviation sqrt(-2 ln R) [deg] of each column of angles, R the
+    length of the mean unit vector: what an anemometer's direction spread means."""
+    r = np.hypot(np.cos(angles_rad).mean(axis=0), np.sin(angles_rad).mean(axis=0))
+    return np.degrees(np.sqrt(-2.0 * np.log(np.clip(r, 1e-12, 1.0))))
 
 
 def format_points(summary: dict) -> str:
@@ -295,12 +313,12 @@ def format_points(summary: dict) -> str:
         f"{summary['scenario']}, {summary['seeds']} seeds x {summary['duration_s']:.0f} s; "
         f"intermittency threshold {summary['threshold']:.4g} mg/m^3 "
         f"({INTERMITTENCY_FRACTION} x median peak at the first probe)",
-        "| probe (m) | C / C(first) | mean C (mg/m^3) | intermittency |",
-        "|---|---|---|---|",
+        "| probe (m) | C / C(first) | mean C (mg/m^3) | intermittency | wind direction std (deg) |",
+        "|---|---|---|---|---|",
     ]
     for p in summary["points"]:
         lines.append(
             f"| ({p['x_m']:.2f}, {p['y_m']:.2f}) | {p['mean_c_norm']:.3f} | {p['mean_c']:.3g} | "
-            f"{p['intermittency']:.3f} |"
+            f"{p['intermittency']:.3f} | {p['wind_direction_std_deg']:.1f} |"
         )
     return "\n".join(lines)
