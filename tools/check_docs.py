@@ -176,6 +176,34 @@ def _airflow(scenario_id: str) -> str:
     return scenario_id.split("-")[1].capitalize()
 
 
+def trace_by_plume() -> str:
+    """000 Table II (100 trials) and the unseen scenarios' success, on both plumes."""
+    from osl_lite.experiments import TRACE_METHODS, TRACE_TABLE2
+
+    runs = {
+        v: (_cells(f"{folder}/trace-table2-100.json"), _cells(f"{folder}/trace-unseen-100.json"))
+        for v, folder in ((1, "results"), (2, "results/v2"))
+    }
+    lines = [
+        "| Method | paper, Table II | Table II, -v1 | Table II, -v2 "
+        "| unseen a / b / c, -v1 | unseen a / b / c, -v2 |",
+        "|---|---|---|---|---|---|",
+    ]
+    for method in TRACE_METHODS:
+        paper = TRACE_TABLE2.paper.get(("trace-table2-v1", method))
+        row = [
+            method,
+            f"{paper.successes}/{paper.trials}, {paper.mean_time_s:.1f} s" if paper else "-",
+        ]
+        for v, (table2, _) in runs.items():
+            c = table2[f"trace-table2-v{v}", method]
+            row.append(f"{_pct(c)}, {c['mean_time_s']:.1f} s")
+        for v, (_, unseen) in runs.items():
+            row.append(" / ".join(_pct(unseen[f"trace-unseen-{x}-v{v}", method]) for x in "abc"))
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
 ARENA_STATS = (
     "fusion-laminar-v1",
     "fusion-laminar-v2",
@@ -842,6 +870,11 @@ GENERATORS: dict[tuple[str, str], Callable[[], str]] = {
         "results/v2/fusion-table3.json", 2
     ),
     ("README.md", "results-by-plume"): results_by_plume,
+    ("README.md", "trace-by-plume"): trace_by_plume,
+    ("docs/results.md", "trace-table2-v2"): lambda: trace_table2("results/v2", 2),
+    ("docs/results.md", "trace-unseen-v2"): lambda: trace_unseen(
+        "results/v2/trace-unseen-100.json", 2
+    ),
     ("docs/plume.md", "arena-patchiness"): arena_patchiness,
     ("docs/results.md", "fusion-sensitivity"): fusion_sensitivity,
     ("docs/fusion-bayes.md", "fusion-bayes"): fusion_bayes_table,
