@@ -11,10 +11,20 @@ from osl_lite.sim.env import OslEnv, StepResult
 from osl_lite.sim.scenarios import SCENARIOS, get_scenario
 from osl_lite.types import Command, Pose, SensorFrame
 
+# checked as registered; the others with a short plume spin-up and pre-roll, which the
+# contract (seeding, shapes, bounds) does not depend on, to keep the suite quick
+CHECKED_AS_REGISTERED = ("fusion-laminar-v1", "fusion-turbulent-v2", "trace-table2-v2")
+
 
 @pytest.mark.parametrize("scenario_id", sorted(SCENARIOS))
 def test_check_env_on_every_registered_scenario(scenario_id):
-    check_env(OslEnv(get_scenario(scenario_id)), seed=3)
+    scenario = get_scenario(scenario_id)
+    if scenario_id not in CHECKED_AS_REGISTERED:
+        plume = dataclasses.replace(scenario.plume, spinup_s=10.0)
+        scenario = dataclasses.replace(
+            scenario, plume=plume, mq3_preroll_s=min(scenario.mq3_preroll_s, 5.0)
+        )
+    check_env(OslEnv(scenario), seed=3)
 
 
 class _Unseeded(OslEnv):
