@@ -387,9 +387,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--random-arenas",
-        type=_bounded_int(0, 100),
+        type=_bounded_int(0, 1000),
         default=0,
-        help="and the first N drawn arenas trace-train-rNN (ours: osl_lite/policy/train_arenas.py)",
+        help="and N drawn arenas trace-train-rNN (ours: osl_lite/policy/train_arenas.py), "
+        "from the first on",
+    )
+    p.add_argument(
+        "--random-arenas-from",
+        type=_bounded_int(0, 100000),
+        default=0,
+        metavar="K",
+        help="the drawn arenas start at trace-train-rK (default 0): arenas K .. K+N-1, so that "
+        "a set kept out of training can judge a network",
     )
     p.add_argument(
         "--driver",
@@ -956,7 +965,9 @@ def cmd_demos(args: argparse.Namespace) -> int:
     from osl_lite.policy.demos import record, train_scenarios
 
     check_writable_file(args.out, "--out")
-    scenarios = train_scenarios(args.scenario_version, tuple(args.arenas), args.random_arenas)
+    scenarios = train_scenarios(
+        args.scenario_version, tuple(args.arenas), args.random_arenas, args.random_arenas_from
+    )
     if not scenarios:
         raise UsageError("no training arenas: give --arenas or --random-arenas")
     if args.trials < len(scenarios):

@@ -82,6 +82,9 @@ def test_osl_lite_demos_records_the_scenario_version_and_arenas_asked_for(tmp_pa
     assert "--driver fnn-bayes is not trained on the moth expert" in capsys.readouterr().err
     assert main([*argv, "--trials", "1", "--arenas", "--random-arenas", "1"]) == 0
     assert demos.load(out)[1]["scenarios"] == ["trace-train-r00-v2"]
+    more = ["--random-arenas", "2", "--random-arenas-from", "900"]
+    assert main([*argv, "--trials", "2", "--arenas", *more]) == 0
+    assert demos.load(out)[1]["scenarios"] == ["trace-train-r900-v2", "trace-train-r901-v2"]
     assert main([*argv, "--trials", "1", "--arenas"]) == 2
     assert "no training arenas" in capsys.readouterr().err
 
@@ -277,8 +280,28 @@ def test_the_drawn_arenas_are_seeded_clear_of_the_held_out_ones_and_their_starts
         for start in s.starts:
             along = ((start.x_m - sx) * wx + (start.y_m - sy) * wy) / 0.05
             assert 1.5 - 1e-6 <= along <= 3.0 + 0.01
+            across = abs((start.x_m - sx) * wy - (start.y_m - sy) * wx) / 0.05
+            assert across <= 1.0 + 0.01
+            assert s.arena.x_min_m + 0.45 - 0.01 <= start.x_m <= s.arena.x_max_m - 0.45 + 0.01
+            assert s.arena.y_min_m + 0.45 - 0.01 <= start.y_m <= s.arena.y_max_m - 0.45 + 0.01
         for axes in ("", *augment.MIRRORS):
             assert augment.held_out_clash(s, axes, RANDOM_ARENA_CLEARANCE_M) is None
     # and the clearance check would see one on a held-out source
     unseen_a = get_scenario("trace-unseen-a-v2")
     assert augment.held_out_clash(unseen_a, "", RANDOM_ARENA_CLEARANCE_M) == "trace-unseen-a-v2"
+
+
+def test_the_drawn_arenas_reach_the_side_walls_as_trace_unseen_a_does():
+    """trace-unseen-a's source is 1 m from a side wall: the draw covers sources that near."""
+    from osl_lite.policy.train_arenas import random_arena
+
+    def side_wall_m(s):
+        (sx, sy), (wx, _) = s.source_xy_m, s.background_mps
+        a = s.arena
+        return (
+            min(sy - a.y_min_m, a.y_max_m - sy) if wx != 0 else min(sx - a.x_min_m, a.x_max_m - sx)
+        )
+
+    near = [s.id for s in map(random_arena, range(40)) if side_wall_m(s) <= 1.0]
+    assert len(near) >= 4
+    assert side_wall_m(get_scenario("trace-unseen-a-v2")) == pytest.approx(1.0)

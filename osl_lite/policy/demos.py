@@ -107,12 +107,17 @@ def train_scenarios(
     version: int = DEFAULT_SCENARIO_VERSION,
     arenas: tuple[str, ...] = DEFAULT_ARENAS,
     random_arenas: int = 0,
+    random_arenas_from: int = 0,
 ) -> tuple[str, ...]:
-    """The training scenarios trace-train-{arenas} and the first `random_arenas` drawn
-    ones (trace-train-rNN, policy/train_arenas.py) at scenario version `version`."""
+    """The training scenarios trace-train-{arenas} and `random_arenas` drawn ones
+    (trace-train-rNN, policy/train_arenas.py), NN from `random_arenas_from` on, at scenario
+    version `version`."""
     if version not in SCENARIO_VERSIONS:
         raise ValueError(f"scenario version must be one of {SCENARIO_VERSIONS}, got {version}")
-    drawn = tuple(f"trace-train-r{i:02d}-v{version}" for i in range(random_arenas))
+    drawn = tuple(
+        f"trace-train-r{i:02d}-v{version}"
+        for i in range(random_arenas_from, random_arenas_from + random_arenas)
+    )
     return training_ids(arenas, version) + drawn
 
 

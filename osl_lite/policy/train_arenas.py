@@ -14,10 +14,15 @@ from a position, varies across the training data, and the networks cannot tell t
 by position alone (000's S holds the absolute x and y). Each is drawn from
 numpy.random.default_rng(RANDOM_ARENA_SEED + NN): the wind towards +-x (even NN) or +-y
 (odd NN), the
-source uniform where the fan fits upwind of it and starts 1.5-3 m downwind fit inside the
-walls, redrawn while the source or a mirror image of it (policy/augment.py) stands
-within RANDOM_ARENA_CLEARANCE_M of a held-out source of the same wind; 8 starts
-uniformly 1.5-3 m downwind (less where the wall is nearer), within 0.6 m across the jet, yaw uniform.
+source uniform where the fan fits upwind of it and starts 1.5 m downwind fit inside the
+walls, and anywhere across the wind (0.45 m from a side wall at least: arenas by a wall
+and in a corner, as trace-unseen-a's source is 1 m from one), redrawn while the source or
+a mirror image of it (policy/augment.py) stands within RANDOM_ARENA_CLEARANCE_M of a
+held-out source of the same wind; 8 starts uniformly 1.5-3 m downwind (less where the
+wall is nearer), within 1.0 m across the jet (000's held-out starts reach 0.97 m) and
+inside the walls, yaw uniform. (The shipped models up to commit fc43a0d were trained on
+an earlier draw: the source 0.6 m further from the side walls, starts within 0.6 m
+across.)
 
 They are built from the scenario module's own constructors (`_trace` and `version_2`),
 so it is the trace arena in every value but the source, the wind and the starts; it is
@@ -42,7 +47,9 @@ RANDOM_ARENA_SEED = 2000
 RANDOM_ARENA_CLEARANCE_M = 1.5  # from every held-out source of the same wind [m]
 _WALL_CLEARANCE_M = 0.45  # a start's distance from a wall at least [m]: the 0.22 m disc and more
 _START_RANGE_M = (1.5, 3.0)  # a start's distance downwind of the source [m]
-_START_ACROSS_M = 0.6  # a start's offset across the jet at most [m]
+_START_ACROSS_M = (
+    1.0  # a start's offset across the jet at most [m]: 000's held-out starts reach 0.97
+)
 _SOURCE_UPWIND_M = 0.5  # the source's distance from the upwind wall at least: fan room [m]
 
 BASES: dict[str, str] = {
@@ -100,7 +107,7 @@ def random_arena(index: int, version: int = 2) -> Scenario:
                     x_max - _SOURCE_UPWIND_M,
                 )
             )
-            sx, sy = rng.uniform(lo, hi), rng.uniform(y_min + c + 0.6, y_max - c - 0.6)
+            sx, sy = rng.uniform(lo, hi), rng.uniform(y_min + c, y_max - c)
         else:
             lo, hi = (
                 (y_min + _SOURCE_UPWIND_M, y_max - near - c)
@@ -110,7 +117,7 @@ def random_arena(index: int, version: int = 2) -> Scenario:
                     y_max - _SOURCE_UPWIND_M,
                 )
             )
-            sx, sy = rng.uniform(x_min + c + 0.6, x_max - c - 0.6), rng.uniform(lo, hi)
+            sx, sy = rng.uniform(x_min + c, x_max - c), rng.uniform(lo, hi)
         sx, sy = round(float(sx), 2), round(float(sy), 2)
         # the room downwind of the source, to the wall less the clearance
         if dx:

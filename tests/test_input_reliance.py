@@ -1,0 +1,77 @@
+"""tools/input_reliance.py: permutation importance finds the input a network follows."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+
+from osl_lite.policy.state import STATE_NAMES
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _tool():
+    spec = importlib.util.spec_from_file_location(
+        "input_reliance", ROOT / "tools/input_reliance.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+class HeadingCopier:
+    """A stand-in network that heads where the robot was heading: C along v."""
+
+    window_length = 4
+
+    def command(self, window: np.ndarray) -> tuple[float, float]:
+        vx, vy = window[-1, STATE_NAMES.index("vx_mps")], window[-1, STATE_NAMES.index("vy_mps")]
+        return (0.15 * math.cos(math.atan2(vy, vx)), 0.15 * math.sin(math.atan2(vy, vx)))
+
+
+def _dataset(seed: int = 0, trials: int = 6, steps: int = 40) -> dict:
+    rng = np.random.default_rng(seed)
+    n = trials * steps
+    states = rng.standard_normal((n, len(STATE_NAMES))).astype(np.float32)
+    vx, vy = STATE_NAMES.index("vx_mps"), STATE_NAMES.index("vy_mps")
+    heading = np.arctan2(states[:, vy], states[:, vx])
+    commands = (0.15 * np.stack([np.cos(heading), np.sin(heading)], axis=1)).astype(np.float32)
+    commands[::9] = np.nan  # steps without a C are not scored
+    trial_index = np.repeat(np.arange(trials, dtype=np.int32), steps)
+    return {"states": states, "commands": commands, "trial_index": trial_index}
+
+
+def test_shuffling_moves_only_the_columns_named_and_keeps_their_values():
+    tool = _tool()
+    arrays = _dataset()
+    out = tool.shuffled(arrays, ("ux_mps", "uy_mps"), seed=1)
+    u = [STATE_NAMES.index("ux_mps"), STATE_NAMES.index("uy_mps")]
+    rest = [i for i in range(len(STATE_NAMES)) if i not in u]
+    assert np.array_equal(out["states"][:, rest], arrays["states"][:, rest])
+    assert not np.array_equal(out["states"][:, u], arrays["states"][:, u])
+    assert sorted(map(tuple, out["states"][:, u])) == sorted(map(tuple, arrays["states"][:, u]))
+    assert out["states"] is not arrays["states"]  # the dataset itself is left as it was
+
+
+def test_the_input_a_network_follows_is_the_one_whose_shuffling_hurts():
+    tool = _tool()
+    result = tool.reliance(HeadingCopier(), _dataset(), seed=2)
+    assert list(result) == ["as is", *tool.INPUTS]
+    assert result["as is"][0] < 1e-3 and result["as is"][1] == 0.0  # it matches the labels
+    for name in ("t", "u", "rho", "x, y"):  # inputs it does not read change nothing
+        assert result[name] == result["as is"]
+    median, share = result["v"]
+    assert 60.0 < median < 120.0 and 0.4 < share < 0.8  # a random heading: 90 deg, 2/3 off
+
+
+def test_a_missing_model_is_one_line_and_status_2(tmp_path, capsys):
+    tool = _tool()
+    status = tool.main(
+        ["--model", str(tmp_path / "none.onnx"), "--dataset", str(tmp_path / "d.npz")]
+    )
+    err = capsys.readouterr().err
+    assert status == 2 and err.count("\n") == 1 and "none.onnx" in err
+    assert tool.main(["--model", "m.onnx", "--dataset", "d.npz", "--step", "0"]) == 2
