@@ -293,15 +293,9 @@ def test_the_drawn_arenas_are_seeded_clear_of_the_held_out_ones_and_their_starts
 
 def test_the_drawn_arenas_reach_the_side_walls_as_trace_unseen_a_does():
     """trace-unseen-a's source is 1 m from a side wall: the draw covers sources that near."""
-    from osl_lite.policy.train_arenas import random_arena
+    from osl_lite.policy.train_arenas import random_arena, side_wall_distance_m
 
-    def side_wall_m(s):
-        (sx, sy), (wx, _) = s.source_xy_m, s.background_mps
-        a = s.arena
-        return (
-            min(sy - a.y_min_m, a.y_max_m - sy) if wx != 0 else min(sx - a.x_min_m, a.x_max_m - sx)
-        )
-
-    near = [s.id for s in map(random_arena, range(40)) if side_wall_m(s) <= 1.0]
+    near = [s.id for s in map(random_arena, range(40)) if side_wall_distance_m(s) <= 1.0]
     assert len(near) >= 4
-    assert side_wall_m(get_scenario("trace-unseen-a-v2")) == pytest.approx(1.0)
+    assert side_wall_distance_m(get_scenario("trace-unseen-a-v2")) == pytest.approx(1.0)
+    assert side_wall_distance_m(get_scenario("trace-unseen-b-v2")) == pytest.approx(1.5)

@@ -165,3 +165,24 @@ def training_ids(arenas: tuple[str, ...], version: int) -> tuple[str, ...]:
     if unknown:
         raise ValueError(f"unknown training arenas {unknown}: valid are {', '.join(BASES)}")
     return tuple(f"{BASES[a]}-v{version}" for a in arenas)
+
+
+def side_wall_distance_m(scenario: Scenario) -> float:
+    """How far [m] the source stands from the nearer wall along the wind (a side wall)."""
+    (sx, sy), (wx, _) = scenario.source_xy_m, scenario.background_mps
+    a = scenario.arena
+    if wx != 0:  # the wind along x: the side walls are y = y_min, y_max
+        return min(sy - a.y_min_m, a.y_max_m - sy)
+    return min(sx - a.x_min_m, a.x_max_m - sx)
+
+
+def near_wall_arenas(count: int, first: int, within_m: float, version: int = 2) -> tuple[str, ...]:
+    """The first `count` drawn arenas from trace-train-r{first} on whose source stands within
+    `within_m` of a side wall (trace-unseen-a's kind: its source is 1 m from one)."""
+    ids, index = [], first
+    while len(ids) < count:
+        scenario = random_arena(index, version)
+        if side_wall_distance_m(scenario) <= within_m:
+            ids.append(scenario.id)
+        index += 1
+    return tuple(ids)
