@@ -2,24 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 
 from osl_lite.policy.state import STATE_NAMES
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _tool():
-    spec = importlib.util.spec_from_file_location(
-        "input_reliance", ROOT / "tools/input_reliance.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 class HeadingCopier:
@@ -44,8 +31,8 @@ def _dataset(seed: int = 0, trials: int = 6, steps: int = 40) -> dict:
     return {"states": states, "commands": commands, "trial_index": trial_index}
 
 
-def test_shuffling_moves_only_the_columns_named_and_keeps_their_values():
-    tool = _tool()
+def test_shuffling_moves_only_the_columns_named_and_keeps_their_values(load_tool):
+    tool = load_tool("input_reliance")
     arrays = _dataset()
     out = tool.shuffled(arrays, ("ux_mps", "uy_mps"), seed=1)
     u = [STATE_NAMES.index("ux_mps"), STATE_NAMES.index("uy_mps")]
@@ -56,8 +43,8 @@ def test_shuffling_moves_only_the_columns_named_and_keeps_their_values():
     assert out["states"] is not arrays["states"]  # the dataset itself is left as it was
 
 
-def test_the_input_a_network_follows_is_the_one_whose_shuffling_hurts():
-    tool = _tool()
+def test_the_input_a_network_follows_is_the_one_whose_shuffling_hurts(load_tool):
+    tool = load_tool("input_reliance")
     result = tool.reliance(HeadingCopier(), _dataset(), seed=2)
     assert list(result) == ["as is", *tool.INPUTS]
     assert result["as is"][0] < 1e-3 and result["as is"][1] == 0.0  # it matches the labels
@@ -67,8 +54,8 @@ def test_the_input_a_network_follows_is_the_one_whose_shuffling_hurts():
     assert 60.0 < median < 120.0 and 0.4 < share < 0.8  # a random heading: 90 deg, 2/3 off
 
 
-def test_a_missing_model_is_one_line_and_status_2(tmp_path, capsys):
-    tool = _tool()
+def test_a_missing_model_is_one_line_and_status_2(load_tool, tmp_path, capsys):
+    tool = load_tool("input_reliance")
     status = tool.main(
         ["--model", str(tmp_path / "none.onnx"), "--dataset", str(tmp_path / "d.npz")]
     )

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 from osl_lite.policy.train_arenas import side_wall_distance_m, training_scenario
@@ -10,21 +9,12 @@ from osl_lite.policy.train_arenas import side_wall_distance_m, training_scenario
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _tool():
-    spec = importlib.util.spec_from_file_location(
-        "validate_policy", ROOT / "tools/validate_policy.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def _index(scenario_id: str) -> int:
     return int(scenario_id.removeprefix("trace-train-r").split("-v")[0])
 
 
-def test_the_sets_are_drawn_arenas_outside_every_training_range():
-    tool = _tool()
+def test_the_sets_are_drawn_arenas_outside_every_training_range(load_tool):
+    tool = load_tool("validate_policy")
     sets = tool.validation_sets()
     open_ids, open_trials = sets["open"]
     wall_ids, wall_trials = sets["wall"]
