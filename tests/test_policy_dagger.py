@@ -299,3 +299,15 @@ def test_the_drawn_arenas_reach_the_side_walls_as_trace_unseen_a_does():
     assert len(near) >= 4
     assert side_wall_distance_m(get_scenario("trace-unseen-a-v2")) == pytest.approx(1.0)
     assert side_wall_distance_m(get_scenario("trace-unseen-b-v2")) == pytest.approx(1.5)
+
+
+def test_the_drawn_arenas_reach_the_upwind_wall_in_an_x_wind_as_unseen_a_and_c_do():
+    """trace-unseen-a's and c's sources are 0.5 m from the upwind wall, the wind along x:
+    the 1.0 m clearance leaves room for such arenas (at 1.5 m there were none)."""
+    from osl_lite.policy.train_arenas import random_arena, upwind_wall_distance_m
+
+    x_wind = map(random_arena, range(0, 200, 2))  # even NN: the wind along x
+    near = [s.id for s in x_wind if upwind_wall_distance_m(s) <= 0.75]
+    assert len(near) >= 5
+    for k in "ac":
+        assert upwind_wall_distance_m(get_scenario(f"trace-unseen-{k}-v2")) == pytest.approx(0.5)

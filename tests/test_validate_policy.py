@@ -4,7 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from osl_lite.policy.train_arenas import side_wall_distance_m, training_scenario
+from osl_lite.policy.train_arenas import (
+    side_wall_distance_m,
+    training_scenario,
+    upwind_wall_distance_m,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -18,16 +22,22 @@ def test_the_sets_are_drawn_arenas_outside_every_training_range(load_tool):
     sets = tool.validation_sets()
     open_ids, open_trials = sets["open"]
     wall_ids, wall_trials = sets["wall"]
+    upwind_ids, upwind_trials = sets["upwind"]
     assert (len(open_ids), open_trials) == (80, 80)
     assert (len(wall_ids), wall_trials) == (30, 60)
+    assert (len(upwind_ids), upwind_trials) == (20, 40)
     # the ranges the training commands of docs/policies.md draw from
-    trained = [range(800), range(1500, 1700)]
-    for scenario_id in open_ids + wall_ids:
+    trained = [range(900)]
+    for scenario_id in open_ids + wall_ids + upwind_ids:
         assert scenario_id.endswith("-v2")
         assert not any(_index(scenario_id) in r for r in trained)
     for scenario_id in wall_ids:
         assert side_wall_distance_m(training_scenario(scenario_id)) <= 1.0
-    assert len(set(open_ids) | set(wall_ids)) == 110  # the two sets do not overlap
+    for scenario_id in upwind_ids:
+        scenario = training_scenario(scenario_id)
+        assert scenario.background_mps[0] != 0 and scenario.background_mps[1] == 0
+        assert upwind_wall_distance_m(scenario) <= 0.75
+    assert len(set(open_ids) | set(wall_ids) | set(upwind_ids)) == 130  # no overlap
 
 
 def test_the_ranges_in_the_docs_are_the_ones_checked():

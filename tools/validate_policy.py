@@ -4,12 +4,15 @@ that no dataset holds, with its expert's result beside it.
     python tools/validate_policy.py --driver fnn-moth            # models_onnx/
     OSL_LITE_MODELS_DIR=runs/models/m1 python tools/validate_policy.py --driver lstm-moth
 
-Two sets (docs/policies.md, "Choosing between networks without the test arenas"):
+Three sets (docs/policies.md, "Choosing between networks without the test arenas"):
 - open: trace-train-r900 .. r979, one trial each, seed 9000 on;
 - wall: the first 30 drawn arenas from r1000 on whose source is within 1.0 m of a side
-  wall (trace-unseen-a's kind of arena, train_arenas.near_wall_arenas), two trials each.
+  wall (trace-unseen-a's kind of arena, train_arenas.near_wall_arenas), two trials each;
+- upwind: the first 20 drawn arenas from r2000 on with the wind along x and the source
+  within 0.75 m of the upwind wall (trace-unseen-a's and c's kind,
+  train_arenas.upwind_wall_arenas), two trials each.
 The training commands use no drawn arena from r900 on (docs/policies.md, "Making them
-again") but r1500 .. r1699; the wall set ends at r1145. It runs the trials through
+again"); the wall set ends at r1145, the upwind set at r2680. It runs the trials through
 `osl-lite demos`' recorder (the driver drives, the expert labels in shadow) and prints
 found / trials for the expert and the driver on each set.
 """
@@ -22,24 +25,32 @@ import tempfile
 from pathlib import Path
 
 from osl_lite.policy.demos import record, train_scenarios
-from osl_lite.policy.train_arenas import near_wall_arenas
+from osl_lite.policy.train_arenas import near_wall_arenas, upwind_wall_arenas
 
 OPEN_FIRST, OPEN_COUNT = 900, 80
 WALL_FIRST, WALL_COUNT, WALL_WITHIN_M, WALL_TRIALS_EACH = 1000, 30, 1.0, 2
+UPWIND_FIRST, UPWIND_COUNT, UPWIND_WITHIN_M, UPWIND_TRIALS_EACH = 2000, 20, 0.75, 2
 SEED = 9000
-TRAINED_FROM = 1500  # the round-2 DAgger arenas r1500 .. r1699 (docs/policies.md)
 DRIVERS = ("fnn-moth", "lstm-moth", "fnn-bayes", "lstm-bayes")
+SETS = ("open", "wall", "upwind")
 
 
-def validation_sets(open_count: int = OPEN_COUNT, wall_count: int = WALL_COUNT) -> dict:
+def _index(scenario_id: str) -> int:
+    return int(scenario_id.removeprefix("trace-train-r").split("-v")[0])
+
+
+def validation_sets(
+    open_count: int = OPEN_COUNT, wall_count: int = WALL_COUNT, upwind_count: int = UPWIND_COUNT
+) -> dict:
     """{set name: (scenario ids, trials)}."""
     wall = near_wall_arenas(wall_count, WALL_FIRST, WALL_WITHIN_M)
-    last = int(wall[-1].removeprefix("trace-train-r").split("-v")[0])
-    if last >= TRAINED_FROM:  # never into the round-2 DAgger arenas
-        raise ValueError(f"the wall set reaches trace-train-r{last}, a training arena")
+    if _index(wall[-1]) >= UPWIND_FIRST:  # the sets never share an arena
+        raise ValueError(f"the wall set reaches {wall[-1]}, in the upwind set's range")
+    upwind = upwind_wall_arenas(upwind_count, UPWIND_FIRST, UPWIND_WITHIN_M)
     return {
         "open": (train_scenarios(2, (), open_count, OPEN_FIRST), open_count),
         "wall": (wall, WALL_TRIALS_EACH * len(wall)),
+        "upwind": (upwind, UPWIND_TRIALS_EACH * len(upwind)),
     }
 
 
@@ -55,9 +66,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--driver", choices=DRIVERS, required=True)
     parser.add_argument("--no-expert", action="store_true", help="skip the expert's runs")
+    parser.add_argument(
+        "--sets", nargs="+", choices=SETS, default=list(SETS), help="the sets to run (all)"
+    )
     args = parser.parse_args(argv)
     expert = args.driver.split("-")[1]
     for name, (scenarios, trials) in validation_sets().items():
+        if name not in args.sets:
+            continue
         line = f"{name}: {args.driver} {found(expert, args.driver, scenarios, trials)}/{trials}"
         if not args.no_expert:
             line += f", {expert} {found(expert, None, scenarios, trials)}/{trials}"

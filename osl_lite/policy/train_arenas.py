@@ -17,12 +17,21 @@ numpy.random.default_rng(RANDOM_ARENA_SEED + NN): the wind towards +-x (even NN)
 source uniform where the fan fits upwind of it and starts 1.5 m downwind fit inside the
 walls, and anywhere across the wind (0.45 m from a side wall at least: arenas by a wall
 and in a corner, as trace-unseen-a's source is 1 m from one), redrawn while the source or
-a mirror image of it (policy/augment.py) stands within RANDOM_ARENA_CLEARANCE_M of a
-held-out source of the same wind; 8 starts uniformly 1.5-3 m downwind (less where the
+a mirror image of it (policy/augment.py) stands within RANDOM_ARENA_CLEARANCE_M (1.0 m)
+of a held-out source of the same wind; 8 starts uniformly 1.5-3 m downwind (less where the
 wall is nearer), within 1.0 m across the jet (000's held-out starts reach 0.97 m) and
-inside the walls, yaw uniform. (The shipped models up to commit fc43a0d were trained on
-an earlier draw: the source 0.6 m further from the side walls, starts within 0.6 m
-across.)
+inside the walls, yaw uniform. (Earlier draws: up to commit fc43a0d the source stood
+0.6 m further from the side walls and the starts within 0.6 m across; up to commit adbb936
+the clearance was 1.5 m, which left no x-wind source within 0.74 m of the upwind wall,
+where trace-unseen-a's and c's stand. A model's sidecar names the commit of its data.)
+
+The clearance is 1.0 m, the radius at which a reflection is taken for a held-out arena
+(augment.HELD_OUT_RADIUS_M) and 000's own: its unseen b's source (-1, 5) stands 1.0 m
+from its training arena c's (0, 5), in the same wind. At 1.5 m, the 1.5 m circles round
+the mirror images of unseen a's and c's sources (x = -2 and 1; y = 0, 3, 4, 7) covered
+the whole strip along both upwind walls of an x wind; at 1.0 m, gaps at y of 1-2 m and
+5-6 m are drawn (9 % of the x-wind arenas have the source within 0.75 m of the upwind
+wall).
 
 They are built from the scenario module's own constructors (`_trace` and `version_2`),
 so it is the trace arena in every value but the source, the wind and the starts; it is
@@ -44,7 +53,7 @@ from osl_lite.sim.scenarios import (
 )
 
 RANDOM_ARENA_SEED = 2000
-RANDOM_ARENA_CLEARANCE_M = 1.5  # from every held-out source of the same wind [m]
+RANDOM_ARENA_CLEARANCE_M = 1.0  # from every held-out source of the same wind [m]: 000's
 _WALL_CLEARANCE_M = 0.45  # a start's distance from a wall at least [m]: the 0.22 m disc and more
 _START_RANGE_M = (1.5, 3.0)  # a start's distance downwind of the source [m]
 _START_ACROSS_M = (
@@ -176,6 +185,17 @@ def side_wall_distance_m(scenario: Scenario) -> float:
     return min(sx - a.x_min_m, a.x_max_m - sx)
 
 
+def upwind_wall_distance_m(scenario: Scenario) -> float:
+    """How far [m] the source stands from the wall the wind blows from (the fan's wall)."""
+    (sx, sy), (wx, wy) = scenario.source_xy_m, scenario.background_mps
+    a = scenario.arena
+    if wx > 0:
+        return sx - a.x_min_m
+    if wx < 0:
+        return a.x_max_m - sx
+    return (sy - a.y_min_m) if wy > 0 else (a.y_max_m - sy)
+
+
 def near_wall_arenas(count: int, first: int, within_m: float, version: int = 2) -> tuple[str, ...]:
     """The first `count` drawn arenas from trace-train-r{first} on whose source stands within
     `within_m` of a side wall (trace-unseen-a's kind: its source is 1 m from one)."""
@@ -185,4 +205,19 @@ def near_wall_arenas(count: int, first: int, within_m: float, version: int = 2) 
         if side_wall_distance_m(scenario) <= within_m:
             ids.append(scenario.id)
         index += 1
+    return tuple(ids)
+
+
+def upwind_wall_arenas(
+    count: int, first: int, within_m: float, version: int = 2
+) -> tuple[str, ...]:
+    """The first `count` drawn arenas from trace-train-r{first} on whose wind blows along x
+    and whose source stands within `within_m` of the upwind wall (trace-unseen-a's and c's
+    kind: their sources are 0.5 m from it)."""
+    ids, index = [], first
+    while len(ids) < count:
+        scenario = random_arena(index, version)
+        if scenario.background_mps[0] != 0 and upwind_wall_distance_m(scenario) <= within_m:
+            ids.append(scenario.id)
+        index += 2  # odd NN blow along y
     return tuple(ids)
