@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from osl_lite.policy.train_arenas import (
@@ -40,10 +41,14 @@ def test_the_sets_are_drawn_arenas_outside_every_training_range(load_tool):
     assert len(set(open_ids) | set(wall_ids) | set(upwind_ids)) == 130  # no overlap
 
 
-def test_the_ranges_in_the_docs_are_the_ones_checked():
+def test_the_training_commands_in_the_docs_draw_none_of_the_validation_arenas(load_tool):
+    """Every drawn range of docs/policies.md's recipes misses every validation arena."""
+    tool = load_tool("validate_policy")
+    validation = {_index(i) for ids, _ in tool.validation_sets().values() for i in ids}
     text = (ROOT / "docs/policies.md").read_text(encoding="utf-8")
-    for flag in ("--random-arenas-from 200", "--random-arenas-from 400"):
-        assert flag in text
-    for flag in ("--random-arenas-from 600", "--random-arenas-from 1500"):
-        assert flag in text
-    assert "--random-arenas 200 --seed 3000" in text  # r00 .. r199
+    recipe = text[text.index("## Making them again") : text.index("## Training data on -v2")]
+    ranges = re.findall(r"--random-arenas (\d+)(?: --random-arenas-from (\d+))?", recipe)
+    assert len(ranges) >= 9  # the demonstrations and the DAgger rounds, both recipes
+    for count, first in ranges:
+        drawn = range(int(first or 0), int(first or 0) + int(count))
+        assert validation.isdisjoint(drawn), (first, count)
