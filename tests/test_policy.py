@@ -223,6 +223,14 @@ def test_a_tiny_seeded_training_run_lowers_its_loss(tmp_path):
     plain, more = training["samples_train_val_test"], with_mirrors["samples_train_val_test"]
     assert more[1:] == plain[1:]  # validation and test are not reflected
     assert 3 * plain[0] < more[0] < 4 * plain[0] and with_mirrors["augmentation"]
+    # --shift-m: the same samples, moved each epoch; the sidecar says by how much
+    shifted = tmp_path / "fnn-shifted.onnx"
+    argv = ["--dataset", str(dataset), "--arch", "fnn", "--out", str(shifted), "--epochs", "2"]
+    assert train.main([*argv, "--hidden", "16", "--layers", "2", "--shift-m", "1.5"]) == 0
+    with_shift = json.loads(shifted.with_suffix(".json").read_text())["training"]
+    assert with_shift["translation_m"] == 1.5
+    assert with_shift["samples_train_val_test"] == plain
+    assert with_shift["train_mse_by_epoch"] != training["train_mse_by_epoch"][:2]
 
 
 # ------------------------------------------------------------------------ the contract

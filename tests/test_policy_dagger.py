@@ -208,15 +208,56 @@ def test_no_reflection_lands_on_a_held_out_arena():
     assert (wx, wy) == pytest.approx((0.0, -1.0))
 
 
+def test_a_translation_moves_every_step_of_a_window_alike_and_nothing_else():
+    rng = np.random.default_rng(3)
+    windows = rng.standard_normal((5, 4, 8)).astype(np.float32)
+    offsets = rng.uniform(-1.0, 1.0, (5, 2))
+    moved = augment.translate_states(windows, offsets)
+    x, y = augment.POSITION_COLUMNS
+    assert np.allclose(moved[..., x] - windows[..., x], offsets[:, :1])
+    assert np.allclose(moved[..., y] - windows[..., y], offsets[:, 1:])
+    others = [i for i in range(8) if i not in (x, y)]
+    assert np.array_equal(moved[..., others], windows[..., others])
+    flat = augment.translate_states(windows[:, 0], offsets)  # the FNN's (n, 8) too
+    assert np.allclose(flat, moved[:, 0])
+
+
+def test_a_translation_onto_a_held_out_source_with_its_wind_is_caught():
+    """trace-train-d's source (0.5, 5.5), wind -x, moved by (0.5, -5.5) stands on
+    trace-unseen-a's (1, 0), wind -x: a clash. The same move with the wind along +y is not
+    one, and neither is a move that stops 1.2 m short."""
+    d = training_scenario("trace-train-d-v2")
+    held_out = augment.held_out_setups(d)
+    assert len(held_out) == 4  # unseen a, b, c and table2 at -v2
+    (sx, sy), (wx, wy) = augment.mirrored_setup(d, "")
+    setups = np.array([[sx, sy, wx, wy], [sx, sy, 0.0, 1.0], [sx, sy, wx, wy]])
+    offsets = np.array([[0.5, -5.5], [0.5, -5.5], [0.5, -4.3]])
+    assert augment.translation_clashes(setups, offsets, held_out).tolist() == [
+        True,
+        False,
+        False,
+    ]
+    train = _train_module()
+    drawn = train.translation_offsets(
+        np.repeat(setups[:1], 2000, axis=0), 5.0, held_out, np.random.default_rng(0)
+    )
+    landed = np.hypot(sx + drawn[:, 0] - 1.0, sy + drawn[:, 1] - 0.0)
+    assert (landed >= augment.HELD_OUT_RADIUS_M).all()  # none kept on unseen a
+    assert (drawn == 0.0).all(axis=1).sum() > 0  # and some were set to zero for it
+    assert np.abs(drawn).max() <= 5.0
+
+
 # ------------------------------------------------------------ training on several files
-def _fake_dataset(path: Path, scenarios: list[str], steps: int, seed: int) -> None:
+def _fake_dataset(
+    path: Path, scenarios: list[str], steps: int, seed: int, expert: str = "moth"
+) -> None:
     rng = np.random.default_rng(seed)
     n = steps * len(scenarios)
     commands = rng.standard_normal((n, 2)).astype(np.float32)
     commands[::7] = np.nan  # steps without a C
     provenance = {
         "format": demos.DATASET_FORMAT,
-        "expert": "moth",
+        "expert": expert,
         "scenarios": sorted(set(scenarios)),
         "trials": len(scenarios),
         "found": len(scenarios),
@@ -244,17 +285,42 @@ def test_datasets_aggregate_trial_by_trial_and_mirrors_multiply_the_samples(tmp_
     assert arrays["trial_index"].tolist() == [0] * 14 + [1] * 14 + [2] * 14
     assert [d["dataset_file"] for d in provenance["datasets"]] == ["a.npz", "b.npz"]
     trials = np.array([0, 1, 2])
-    x, y = train.samples(arrays, trials, 4)
-    xm, ym = train.samples(arrays, trials, 4, trial_scenarios)
+    x, y, none = train.samples(arrays, trials, 4)
+    xm, ym, setups = train.samples(arrays, trials, 4, trial_scenarios)
+    assert none is None and len(setups) == len(xm)
     per_trial = 12  # 14 steps, two without a C
     assert len(x) == 3 * per_trial
     assert len(xm) == (4 + 3 + 4) * per_trial  # train-c's x reflection is dropped
+    # each sample's source and wind as reflected: train-a's (-0.4, 1), +y, about x = -0.5
+    assert setups[0].tolist() == pytest.approx([-0.4, 1.0, 0.0, 1.0])
+    assert setups[per_trial].tolist() == pytest.approx([-0.6, 1.0, 0.0, 1.0])
     # the first trial's x reflection follows its original, window by window
     centre = augment.arena_centre(get_scenario("trace-train-a-v2"))
     assert np.allclose(
         xm[per_trial : 2 * per_trial], augment.mirror_states(x[:per_trial], "x", centre)
     )
     assert np.allclose(ym[per_trial : 2 * per_trial], augment.mirror_commands(y[:per_trial], "x"))
+
+
+@pytest.mark.parametrize(
+    ("expert", "shift", "message"),
+    [
+        ("bayes", "1.0", "with the moth expert only"),
+        ("moth", "0", "valid is 0 < SHIFT_M <= 5 m"),
+        ("moth", "6", "valid is 0 < SHIFT_M <= 5 m"),
+    ],
+)
+def test_translation_is_refused_for_the_bayesian_expert_and_out_of_range(
+    tmp_path, capsys, expert, shift, message
+):
+    pytest.importorskip("torch")
+    train = _train_module()
+    dataset, out = tmp_path / "d.npz", tmp_path / "x.onnx"
+    _fake_dataset(dataset, ["trace-train-a-v2"] * 3, 10, seed=4, expert=expert)
+    argv = ["--dataset", str(dataset), "--arch", "fnn", "--out", str(out), "--shift-m", shift]
+    assert train.main(argv) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
 
 
 def test_a_dataset_of_a_held_out_arena_is_refused(tmp_path):

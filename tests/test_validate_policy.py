@@ -24,12 +24,14 @@ def test_the_sets_are_drawn_arenas_outside_every_training_range(load_tool):
     open_ids, open_trials = sets["open"]
     wall_ids, wall_trials = sets["wall"]
     upwind_ids, upwind_trials = sets["upwind"]
+    corner_ids, corner_trials = sets["corner"]
     assert (len(open_ids), open_trials) == (80, 80)
+    assert (len(corner_ids), corner_trials) == (20, 40)
     assert (len(wall_ids), wall_trials) == (30, 60)
     assert (len(upwind_ids), upwind_trials) == (20, 40)
     # the ranges the training commands of docs/policies.md draw from
     trained = [range(900)]
-    for scenario_id in open_ids + wall_ids + upwind_ids:
+    for scenario_id in open_ids + wall_ids + upwind_ids + corner_ids:
         assert scenario_id.endswith("-v2")
         assert not any(_index(scenario_id) in r for r in trained)
     for scenario_id in wall_ids:
@@ -38,7 +40,11 @@ def test_the_sets_are_drawn_arenas_outside_every_training_range(load_tool):
         scenario = training_scenario(scenario_id)
         assert scenario.background_mps[0] != 0 and scenario.background_mps[1] == 0
         assert upwind_wall_distance_m(scenario) <= 0.75
-    assert len(set(open_ids) | set(wall_ids) | set(upwind_ids)) == 130  # no overlap
+    for scenario_id in corner_ids:
+        scenario = training_scenario(scenario_id)
+        assert side_wall_distance_m(scenario) <= 1.0 and upwind_wall_distance_m(scenario) <= 1.0
+    everything = set(open_ids) | set(wall_ids) | set(upwind_ids) | set(corner_ids)
+    assert len(everything) == 150  # no overlap
 
 
 def test_the_training_commands_in_the_docs_draw_none_of_the_validation_arenas(load_tool):

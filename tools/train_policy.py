@@ -59,12 +59,15 @@ def samples(
     trials: np.ndarray,
     window: int,
     trial_scenarios: list[str] | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """(inputs, targets) of the steps of `trials` that have a C; inputs (n, window, 8).
-    With `trial_scenarios` (the scenario id of every trial), each trial comes again
-    reflected about every centre line that lands on no held-out arena (policy/augment.py),
-    the whole trial at once, so the LSTM's windows are of one reflected trial."""
-    inputs, targets = [], []
+    mirror: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(inputs, targets, setups) of the steps of `trials` that have a C; inputs (n, window,
+    8). With `trial_scenarios` (the scenario id of every trial): setups (n, 4) holds each
+    sample's source x, y [m] and unit wind x, y (for the translation's held-out check), and
+    with `mirror` each trial comes again reflected about every centre line that lands on no
+    held-out arena (policy/augment.py), the whole trial at once, so the LSTM's windows are
+    of one reflected trial. Without them setups is None."""
+    inputs, targets, setups = [], [], []
     starts = np.searchsorted(arrays["trial_index"], trials, side="left")
     ends = np.searchsorted(arrays["trial_index"], trials, side="right")
     for trial, begin, end in zip(trials, starts, ends, strict=True):
@@ -77,11 +80,26 @@ def samples(
             continue
         scenario = training_scenario(trial_scenarios[trial])
         centre = augment.arena_centre(scenario)
-        for axes in augment.allowed_mirrors(scenario):
-            mirrored = augment.mirror_states(states, axes, centre)
-            inputs.append(trial_windows(mirrored, window)[keep])
-            targets.append(augment.mirror_commands(commands[keep], axes))
-    return np.concatenate(inputs).astype(np.float32), np.concatenate(targets).astype(np.float32)
+        for axes in ("", *(augment.allowed_mirrors(scenario) if mirror else ())):
+            (sx, sy), (wx, wy) = augment.mirrored_setup(scenario, axes)
+            setups.append(np.tile([sx, sy, wx, wy], (int(keep.sum()), 1)))
+            if axes:
+                mirrored = augment.mirror_states(states, axes, centre)
+                inputs.append(trial_windows(mirrored, window)[keep])
+                targets.append(augment.mirror_commands(commands[keep], axes))
+    x = np.concatenate(inputs).astype(np.float32)
+    y = np.concatenate(targets).astype(np.float32)
+    return x, y, (np.concatenate(setups) if setups else None)
+
+
+def translation_offsets(
+    setups: np.ndarray, shift_m: float, held_out: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """(n, 2) offsets [m], each axis uniform in [-shift_m, shift_m], zero where the moved
+    source would land on a held-out one (augment.translation_clashes)."""
+    offsets = rng.uniform(-shift_m, shift_m, size=(len(setups), 2))
+    offsets[augment.translation_clashes(setups, offsets, held_out)] = 0.0
+    return offsets
 
 
 def load_datasets(paths: list[Path]) -> tuple[dict, dict, list[str]]:
@@ -167,6 +185,13 @@ def main(argv: list[str] | None = None) -> int:
         help="add each training trial reflected about the arena's centre lines "
         "(policy/augment.py; docs/departures.md)",
     )
+    parser.add_argument(
+        "--shift-m",
+        type=float,
+        default=None,
+        help="moth expert only: every epoch, move each training sample's x and y by an "
+        "offset uniform in +-SHIFT_M on each axis (policy/augment.py; docs/departures.md)",
+    )
     parser.add_argument("--arch", choices=("fnn", "lstm"), required=True)
     parser.add_argument("--out", type=Path, required=True, help="NAME.onnx")
     parser.add_argument("--seed", type=int, default=0)
@@ -190,6 +215,14 @@ def main(argv: list[str] | None = None) -> int:
     torch.manual_seed(args.seed)
     torch.set_num_threads(1)
     expert = provenance["expert"]
+    if args.shift_m is not None and (expert != "moth" or not 0.0 < args.shift_m <= 5.0):
+        print(
+            f"train_policy: --shift-m {args.shift_m} with the {expert} expert: valid is "
+            "0 < SHIFT_M <= 5 m, with the moth expert only (the Bayesian grid is fixed to "
+            "the arena)",
+            file=sys.stderr,
+        )
+        return 2
     layers = args.layers or (FNN_LAYERS if args.arch == "fnn" else LSTM_LAYERS[expert])
     hidden = args.hidden or (FNN_WIDTH if args.arch == "fnn" else 64)
     window = 1 if args.arch == "fnn" else WINDOW
@@ -197,9 +230,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.max_trials:
         n_trials = min(n_trials, args.max_trials)
     train_ids, val_ids, test_ids = split_trials(n_trials, args.seed)
-    x_train, y_train = samples(arrays, train_ids, window, trial_scenarios if args.mirror else None)
-    x_val, y_val = samples(arrays, val_ids, window)
-    x_test, y_test = samples(arrays, test_ids, window)
+    with_setups = args.mirror or args.shift_m is not None
+    x_train, y_train, setups = samples(
+        arrays, train_ids, window, trial_scenarios if with_setups else None, args.mirror
+    )
+    x_val, y_val, _ = samples(arrays, val_ids, window)
+    x_test, y_test, _ = samples(arrays, test_ids, window)
     # z-scores from the training split: (S - mean) / std, (C - mean) / std   [000 III.D]
     flat = x_train.reshape(-1, STATE_SIZE)
     s_mean, s_std = flat.mean(axis=0), flat.std(axis=0)
@@ -222,6 +258,11 @@ def main(argv: list[str] | None = None) -> int:
     optimiser = torch.optim.Adam(model.parameters(), lr=LEARNING_RATE)
     loss_fn = torch.nn.MSELoss()
     generator = torch.Generator().manual_seed(args.seed)
+    shift_rng = np.random.default_rng(args.seed)
+    xt_z = xt.numpy()  # the same memory as xt
+    if args.shift_m is not None:
+        held_out = augment.held_out_setups(training_scenario(trial_scenarios[int(train_ids[0])]))
+        position_std = s_std[list(augment.POSITION_COLUMNS)]
     print(
         f"{args.out.stem}: {args.arch} {layers}x{hidden}, window {window}; trials "
         f"{len(train_ids)}/{len(val_ids)}/{len(test_ids)}, samples {len(xt)}/{len(xv)}/{len(xs)}"
@@ -237,12 +278,19 @@ def main(argv: list[str] | None = None) -> int:
     for epoch in range(1, args.epochs + 1):
         model.train()
         order = torch.randperm(len(xt), generator=generator)
+        if args.shift_m is not None:  # this epoch's offsets, in z-score units
+            offsets_z = translation_offsets(setups, args.shift_m, held_out, shift_rng)
+            offsets_z = (offsets_z / position_std).astype(np.float32)
         total, seen, cut_short = 0.0, 0, False
         for start in range(0, len(xt), BATCH):
             batch = order[start : start + BATCH]
+            inputs = xt[batch]
+            if args.shift_m is not None:
+                rows = batch.numpy()
+                inputs = torch.from_numpy(augment.translate_states(xt_z[rows], offsets_z[rows]))
             optimiser.zero_grad()
             # J = 1/N_B sum (F(S_i) - C_i)^2   [000 eq. 5]
-            loss = loss_fn(model(xt[batch]), yt[batch])
+            loss = loss_fn(model(inputs), yt[batch])
             loss.backward()
             optimiser.step()
             total += loss.item() * len(batch)
@@ -316,6 +364,7 @@ def main(argv: list[str] | None = None) -> int:
         "held-out arenas' reflections dropped (policy/augment.py)"
         if args.mirror
         else None,
+        "translation_m": args.shift_m,
         "trials_train_val_test": [len(train_ids), len(val_ids), len(test_ids)],
         "samples_train_val_test": [len(xt), len(xv), len(xs)],
         "best_val_mae_z": best_mae,

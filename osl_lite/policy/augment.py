@@ -1,4 +1,5 @@
-"""Mirror augmentation of S and C (docs/departures.md): the arena's two reflections.
+"""Mirror and translation augmentation of S and C (docs/departures.md): the arena's
+reflections, and moves of the position.
 
 S holds absolute positions, so a symmetry of the problem must map the arena onto itself.
 The trace arena is a 4 x 9 m rectangle (x -2.5..1.5, y -1..8). Its symmetries are the
@@ -22,6 +23,18 @@ A reflection of a training arena may land on a held-out one: trace-train-c's sou
 trace-unseen-b and trace-table2. `allowed_mirrors` drops every reflection whose source
 lands within HELD_OUT_RADIUS_M of a held-out source with the same wind, so the unseen
 arenas stay unseen.
+
+Translation (`translate_states`, `train_policy.py --shift-m`): the moth's commands do not
+depend on where the robot is, only on the wind, the odour and positions relative to its
+last detection point (planners/moth.py), so a window of S with x and y moved by one offset
+(dx, dy), and C unchanged, is the moth in an arena moved by (dx, dy), its source and fan
+with it. The assumption fails near the walls (the moth clips its waypoints to the search
+area, and its find-plume sweeps span it) and the walls do not move in S, which has no
+wall distance: there the clear-path row, not the network, keeps the robot off them. The
+Bayesian expert's grid is fixed to the arena, so it is not translation-equivariant. An
+offset that carries a sample's source within HELD_OUT_RADIUS_M of a held-out source of the
+same wind is set to zero (`translation_clashes`), as a reflection that lands there is
+dropped.
 """
 
 from __future__ import annotations
@@ -42,6 +55,7 @@ _X, _Y = STATE_NAMES.index("x_m"), STATE_NAMES.index("y_m")
 _UX, _UY = STATE_NAMES.index("ux_mps"), STATE_NAMES.index("uy_mps")
 _VX, _VY = STATE_NAMES.index("vx_mps"), STATE_NAMES.index("vy_mps")
 _CX, _CY = COMMAND_NAMES.index("vcx_mps"), COMMAND_NAMES.index("vcy_mps")
+POSITION_COLUMNS: tuple[int, int] = (_X, _Y)  # x_m, y_m in S
 
 
 def arena_centre(scenario: Scenario) -> tuple[float, float]:
@@ -121,3 +135,45 @@ def held_out_clash(
 def allowed_mirrors(scenario: Scenario) -> tuple[str, ...]:
     """The reflections of `scenario` that land on no held-out arena."""
     return tuple(axes for axes in MIRRORS if held_out_clash(scenario, axes) is None)
+
+
+def held_out_setups(scenario: Scenario) -> np.ndarray:
+    """(m, 4): source x, y [m] and unit wind x, y of every held-out scenario with
+    `scenario`'s walls and version suffix."""
+    version = scenario.id.rsplit("-", 1)[-1]
+    rows = []
+    for other in SCENARIOS.values():
+        if not other.id.startswith(HELD_OUT_PREFIXES) or not other.id.endswith(f"-{version}"):
+            continue
+        if _walls(other) == _walls(scenario):
+            (ox, oy), (owx, owy) = _setup(other)
+            rows.append((ox, oy, owx, owy))
+    return np.array(rows, dtype=np.float64).reshape(-1, 4)
+
+
+def translation_clashes(
+    setups: np.ndarray,
+    offsets_m: np.ndarray,
+    held_out: np.ndarray,
+    radius_m: float = HELD_OUT_RADIUS_M,
+) -> np.ndarray:
+    """(n,) bool: True where sample i's source (setups[i, :2], wind setups[i, 2:]) moved by
+    offsets_m[i] lands within `radius_m` of a held-out source (rows of `held_out`, as
+    `held_out_setups`) with the same wind."""
+    clash = np.zeros(len(setups), dtype=bool)
+    for ox, oy, owx, owy in held_out:
+        same_wind = setups[:, 2] * owx + setups[:, 3] * owy >= SAME_WIND_COS
+        dx = setups[:, 0] + offsets_m[:, 0] - ox
+        dy = setups[:, 1] + offsets_m[:, 1] - oy
+        clash |= same_wind & (np.hypot(dx, dy) < radius_m)
+    return clash
+
+
+def translate_states(states: np.ndarray, offsets_m: np.ndarray) -> np.ndarray:
+    """S (n, ..., 8) with x and y of sample i moved by offsets_m[i] = (dx, dy) [m], every
+    step of its window alike; the rest unchanged."""
+    out = np.array(states, dtype=np.float32, copy=True)
+    shape = (len(out),) + (1,) * (out.ndim - 2)
+    out[..., _X] += offsets_m[:, 0].reshape(shape)
+    out[..., _Y] += offsets_m[:, 1].reshape(shape)
+    return out

@@ -221,3 +221,21 @@ def upwind_wall_arenas(
             ids.append(scenario.id)
         index += 2  # odd NN blow along y
     return tuple(ids)
+
+
+def corner_arenas(
+    count: int, first: int, side_within_m: float, upwind_within_m: float, version: int = 2
+) -> tuple[str, ...]:
+    """The first `count` drawn arenas from trace-train-r{first} on whose source stands
+    within `side_within_m` of a side wall and `upwind_within_m` of the upwind wall: in a
+    corner, as trace-unseen-a's (1 m and 0.5 m). With the wind along x none is drawn
+    (the held-out clearance keeps the sources from unseen a's corners and their mirror
+    images), so these blow along y."""
+    ids, index = [], first
+    while len(ids) < count:
+        scenario = random_arena(index, version)
+        near_side = side_wall_distance_m(scenario) <= side_within_m
+        if near_side and upwind_wall_distance_m(scenario) <= upwind_within_m:
+            ids.append(scenario.id)
+        index += 1
+    return tuple(ids)
