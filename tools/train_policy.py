@@ -278,19 +278,17 @@ def main(argv: list[str] | None = None) -> int:
     for epoch in range(1, args.epochs + 1):
         model.train()
         order = torch.randperm(len(xt), generator=generator)
-        if args.shift_m is not None:  # this epoch's offsets, in z-score units
-            offsets_z = translation_offsets(setups, args.shift_m, held_out, shift_rng)
-            offsets_z = (offsets_z / position_std).astype(np.float32)
+        epoch_inputs = xt
+        if args.shift_m is not None:  # this epoch's offsets, in z-score units (z is affine)
+            offsets_m = translation_offsets(setups, args.shift_m, held_out, shift_rng)
+            offsets_z = (offsets_m / position_std).astype(np.float32)
+            epoch_inputs = torch.from_numpy(augment.translate_states(xt_z, offsets_z))
         total, seen, cut_short = 0.0, 0, False
         for start in range(0, len(xt), BATCH):
             batch = order[start : start + BATCH]
-            inputs = xt[batch]
-            if args.shift_m is not None:
-                rows = batch.numpy()
-                inputs = torch.from_numpy(augment.translate_states(xt_z[rows], offsets_z[rows]))
             optimiser.zero_grad()
             # J = 1/N_B sum (F(S_i) - C_i)^2   [000 eq. 5]
-            loss = loss_fn(model(inputs), yt[batch])
+            loss = loss_fn(model(epoch_inputs[batch]), yt[batch])
             loss.backward()
             optimiser.step()
             total += loss.item() * len(batch)

@@ -14,8 +14,8 @@ Four sets (docs/policies.md, "Choosing between networks without the test arenas"
 - corner: the first 20 drawn arenas from r3000 on whose source is within 1.0 m of a side
   wall and 1.0 m of the upwind wall (trace-unseen-a's kind, train_arenas.corner_arenas;
   all with the wind along y), two trials each.
-The training commands use no drawn arena from r900 to r1145 or from r2000 to r3995
-(docs/policies.md, "Making them again"); the wall set ends at r1145, the upwind set at
+The training commands use no drawn arena from r900 to r1127 or from r2000 to r3995
+(docs/policies.md, "Making them again"); the wall set ends at r1127, the upwind set at
 r2680, the corner set at r3995. It runs the trials through
 `osl-lite demos`' recorder (the driver drives, the expert labels in shadow) and prints
 found / trials for the expert and the driver on each set.
