@@ -16,6 +16,7 @@ from osl_lite.loop import SimBackend, run_loop
 from osl_lite.perception.percept import Percept
 from osl_lite.policy import demos
 from osl_lite.policy.contract import ContractError
+from osl_lite.policy.memory import MEMORY_NAMES
 from osl_lite.policy.numpy_forward import NumpyPolicy
 from osl_lite.policy.planner import PolicyPlanner
 from osl_lite.policy.runtime import PolicyModel, models_dir
@@ -85,8 +86,10 @@ def test_window_pads_with_the_first_state_then_slides_and_resets():
 class RecordingModel:
     """A PolicyModel stand-in that keeps the windows it is given and steers straight."""
 
-    def __init__(self, window_length: int) -> None:
+    def __init__(self, window_length: int, memory=None) -> None:
         self.window_length = window_length
+        self.memory = memory
+        self.state_size = 8 if memory is None else 14
         self.windows: list[np.ndarray] = []
 
     def command(self, window):
@@ -174,7 +177,11 @@ def test_onnx_agrees_with_torch_to_1e_5(name):
     model = PolicyModel.load(path)
     training = model.sidecar["training"]
     net = train.build_model(
-        torch, model.sidecar["architecture"], training["layers"], training["hidden"]
+        torch,
+        model.sidecar["architecture"],
+        training["layers"],
+        training["hidden"],
+        model.state_size,
     )
     numpy_policy = NumpyPolicy(path)
     with torch.no_grad():  # the ONNX weights into torch's layout (gates i,o,f,c -> i,f,g,o)
@@ -231,6 +238,16 @@ def test_a_tiny_seeded_training_run_lowers_its_loss(tmp_path):
     assert with_shift["translation_m"] == 1.5
     assert with_shift["samples_train_val_test"] == plain
     assert with_shift["train_mse_by_epoch"] != training["train_mse_by_epoch"][:2]
+    # --memory: S and M in, the rule of M in the sidecar, and the model drives a planner
+    remembering = tmp_path / "fnn-memory.onnx"
+    argv = ["--dataset", str(dataset), "--arch", "fnn", "--out", str(remembering)]
+    assert train.main([*argv, "--epochs", "1", "--hidden", "16", "--layers", "2", "--memory"]) == 0
+    model = PolicyModel.load(remembering)
+    assert model.sidecar["input"]["shape"] == [1, 14] and model.memory is not None
+    assert model.sidecar["state_names"][8:] == list(MEMORY_NAMES)
+    planner = PolicyPlanner(model)
+    plan = planner.update(percept(0.0, 0.0, 4.0, 0.0, air=(0.0, -0.5)))
+    assert plan.policy_command_xy_mps is not None and planner.window.filled == 1
 
 
 # ------------------------------------------------------------------------ the contract

@@ -14,7 +14,9 @@ the last k = 4 states (policy/window.py), 3 layers for the moth expert, 2 for th
 Bayesian one, `--hidden` units (000 does not give the size; 64 here). The samples are the
 steps where the expert's row had a command C (not declare or clear-path: the policy's row
 sits under them); the LSTM's windows are built from every step of the trial, as at run
-time. Seeded (torch, numpy, the split); one thread. `--max-minutes` stops training early
+time. `--memory` adds the detection memory M to every state (policy/memory.py; a
+departure from 000's S, docs/departures.md), computed from each trial's states in order,
+before any reflection. Seeded (torch, numpy, the split); one thread. `--max-minutes` stops training early
 and says so in the sidecar. Prints epoch and losses; writes NAME.onnx, NAME.json (the
 contract, policy/contract.py), NAME.loss.png and NAME.golden.json (inputs and outputs of
 the exported model through onnxruntime, for the tests).
@@ -29,10 +31,12 @@ from pathlib import Path
 
 import numpy as np
 
+from osl_lite.config import ControllerConfig
 from osl_lite.outputs import write_json_atomic
 from osl_lite.policy import augment, demos
 from osl_lite.policy.contract import make_sidecar
-from osl_lite.policy.state import COMMAND_SIZE, STATE_SIZE
+from osl_lite.policy.memory import MemoryParams, with_memory
+from osl_lite.policy.state import COMMAND_SIZE
 from osl_lite.policy.train_arenas import training_scenario
 from osl_lite.policy.window import trial_windows
 
@@ -60,9 +64,10 @@ def samples(
     window: int,
     trial_scenarios: list[str] | None = None,
     mirror: bool = True,
+    memory: MemoryParams | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """(inputs, targets, setups) of the steps of `trials` that have a C; inputs (n, window,
-    8). With `trial_scenarios` (the scenario id of every trial): setups (n, 4) holds each
+    8), or (n, window, 14) with `memory` (M of each trial beside its S). With `trial_scenarios` (the scenario id of every trial): setups (n, 4) holds each
     sample's source x, y [m] and unit wind x, y (for the translation's held-out check), and
     with `mirror` each trial comes again reflected about every centre line that lands on no
     held-out arena (policy/augment.py), the whole trial at once, so the LSTM's windows are
@@ -72,6 +77,8 @@ def samples(
     ends = np.searchsorted(arrays["trial_index"], trials, side="right")
     for trial, begin, end in zip(trials, starts, ends, strict=True):
         states = arrays["states"][begin:end]
+        if memory is not None:
+            states = with_memory(states, memory)
         commands = arrays["commands"][begin:end]
         keep = np.isfinite(commands).all(axis=1)
         inputs.append(trial_windows(states, window)[keep])
@@ -141,29 +148,29 @@ def _without_seeds(provenance: dict) -> dict:
     return {k: v for k, v in provenance.items() if k != "trial_seeds"}
 
 
-def build_model(torch, arch: str, layers: int, hidden: int):
+def build_model(torch, arch: str, layers: int, hidden: int, state_size: int):
     nn = torch.nn
 
     class Fnn(nn.Module):
         def __init__(self) -> None:
             super().__init__()
-            parts, width = [], STATE_SIZE
+            parts, width = [], state_size
             for _ in range(layers):
                 parts += [nn.Linear(width, hidden), nn.ReLU()]
                 width = hidden
             parts.append(nn.Linear(width, COMMAND_SIZE))
             self.net = nn.Sequential(*parts)
 
-        def forward(self, x):  # x: (batch, 8)
+        def forward(self, x):  # x: (batch, state_size)
             return self.net(x)
 
     class Lstm(nn.Module):
         def __init__(self) -> None:
             super().__init__()
-            self.lstm = nn.LSTM(STATE_SIZE, hidden, num_layers=layers, batch_first=True)
+            self.lstm = nn.LSTM(state_size, hidden, num_layers=layers, batch_first=True)
             self.head = nn.Linear(hidden, COMMAND_SIZE)
 
-        def forward(self, x):  # x: (batch, k, 8); C from the last step's output
+        def forward(self, x):  # x: (batch, k, state_size); C from the last step's output
             out, _ = self.lstm(x)
             return self.head(out[:, -1, :])
 
@@ -191,6 +198,11 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="moth expert only: every epoch, move each training sample's x and y by an "
         "offset uniform in +-SHIFT_M on each axis (policy/augment.py; docs/departures.md)",
+    )
+    parser.add_argument(
+        "--memory",
+        action="store_true",
+        help="add the detection memory M to S (policy/memory.py; docs/departures.md)",
     )
     parser.add_argument("--arch", choices=("fnn", "lstm"), required=True)
     parser.add_argument("--out", type=Path, required=True, help="NAME.onnx")
@@ -231,13 +243,15 @@ def main(argv: list[str] | None = None) -> int:
         n_trials = min(n_trials, args.max_trials)
     train_ids, val_ids, test_ids = split_trials(n_trials, args.seed)
     with_setups = args.mirror or args.shift_m is not None
+    memory = MemoryParams.from_config(ControllerConfig()) if args.memory else None
     x_train, y_train, setups = samples(
-        arrays, train_ids, window, trial_scenarios if with_setups else None, args.mirror
+        arrays, train_ids, window, trial_scenarios if with_setups else None, args.mirror, memory
     )
-    x_val, y_val, _ = samples(arrays, val_ids, window)
-    x_test, y_test, _ = samples(arrays, test_ids, window)
+    x_val, y_val, _ = samples(arrays, val_ids, window, memory=memory)
+    x_test, y_test, _ = samples(arrays, test_ids, window, memory=memory)
+    state_size = x_train.shape[-1]
     # z-scores from the training split: (S - mean) / std, (C - mean) / std   [000 III.D]
-    flat = x_train.reshape(-1, STATE_SIZE)
+    flat = x_train.reshape(-1, state_size)
     s_mean, s_std = flat.mean(axis=0), flat.std(axis=0)
     c_mean, c_std = y_train.mean(axis=0), y_train.std(axis=0)
     s_std = np.where(s_std > 1e-6, s_std, 1.0).astype(np.float32)
@@ -254,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
     xt, yt = prepare(x_train, y_train)
     xv, yv = prepare(x_val, y_val)
     xs, ys = prepare(x_test, y_test)
-    model = build_model(torch, args.arch, layers, hidden)
+    model = build_model(torch, args.arch, layers, hidden, state_size)
     optimiser = torch.optim.Adam(model.parameters(), lr=LEARNING_RATE)
     loss_fn = torch.nn.MSELoss()
     generator = torch.Generator().manual_seed(args.seed)
@@ -264,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
         held_out = augment.held_out_setups(training_scenario(trial_scenarios[int(train_ids[0])]))
         position_std = s_std[list(augment.POSITION_COLUMNS)]
     print(
-        f"{args.out.stem}: {args.arch} {layers}x{hidden}, window {window}; trials "
+        f"{args.out.stem}: {args.arch} {layers}x{hidden}, window {window}, state {state_size}; trials "
         f"{len(train_ids)}/{len(val_ids)}/{len(test_ids)}, samples {len(xt)}/{len(xv)}/{len(xs)}"
     )
     history: list[dict] = []
@@ -381,7 +395,7 @@ def main(argv: list[str] | None = None) -> int:
     if len(args.dataset) == 1:
         provenance["dataset_file"] = args.dataset[0].name
     name = args.out.stem
-    sidecar = make_sidecar(name, args.arch, window, norm, training, provenance)
+    sidecar = make_sidecar(name, args.arch, window, norm, training, provenance, memory=memory)
     write_json_atomic(args.out.with_suffix(".json"), sidecar)
     write_golden(args.out, sidecar, x_test[:8], torch, model)
     plot_losses(args.out.with_suffix(".loss.png"), name, history, best_epoch)

@@ -11,7 +11,11 @@ x = x_c (x_c = (x_min + x_max) / 2):
 
     x' = 2 x_c - x,   u_x' = -u_x,   v_x' = -v_x,   C_x' = -C_x     (y: the same on y)
 
-and t, rho and the other components unchanged. This is a demonstration of the expert in
+and t, rho and the other components unchanged. With the detection memory M beside S
+(policy/memory.py), its LDP offset and LDP wind reflect as the position and wind do
+(ldp_dx' = -ldp_dx, ldp_ux' = -ldp_ux; y the same), and one reflection alone turns the
+counter-turning the other way (side' = -side; both together are a rotation, which keeps
+it). This is a demonstration of the expert in
 the mirrored arena (source, fan and starts reflected) only if the simulator and the
 expert are mirror-equivariant: the walls and the fan are; the puffs' spread and Farrell's
 meander are isotropic in law, so a reflected trial is one the simulator could have drawn,
@@ -43,6 +47,7 @@ import math
 
 import numpy as np
 
+from osl_lite.policy.memory import MEMORY_NAMES
 from osl_lite.policy.state import COMMAND_NAMES, STATE_NAMES
 from osl_lite.sim.scenarios import SCENARIOS, Scenario
 
@@ -56,6 +61,10 @@ _UX, _UY = STATE_NAMES.index("ux_mps"), STATE_NAMES.index("uy_mps")
 _VX, _VY = STATE_NAMES.index("vx_mps"), STATE_NAMES.index("vy_mps")
 _CX, _CY = COMMAND_NAMES.index("vcx_mps"), COMMAND_NAMES.index("vcy_mps")
 POSITION_COLUMNS: tuple[int, int] = (_X, _Y)  # x_m, y_m in S
+_M = len(STATE_NAMES)  # M's columns follow S's
+_LDX, _LDY = _M + MEMORY_NAMES.index("ldp_dx_m"), _M + MEMORY_NAMES.index("ldp_dy_m")
+_LUX, _LUY = _M + MEMORY_NAMES.index("ldp_ux_mps"), _M + MEMORY_NAMES.index("ldp_uy_mps")
+_SIDE = _M + MEMORY_NAMES.index("side")
 
 
 def arena_centre(scenario: Scenario) -> tuple[float, float]:
@@ -64,17 +73,27 @@ def arena_centre(scenario: Scenario) -> tuple[float, float]:
 
 
 def mirror_states(states: np.ndarray, axes: str, centre_xy_m: tuple[float, float]) -> np.ndarray:
-    """S (..., 8) reflected about the centre lines in `axes` ("x", "y" or "xy")."""
+    """S (..., 8), or S and M (..., 14), reflected about the centre lines in `axes` ("x",
+    "y" or "xy")."""
     out = np.array(states, dtype=np.float32, copy=True)
+    memory = out.shape[-1] > _M
     if "x" in axes:
         # x' = 2 x_c - x, u_x' = -u_x, v_x' = -v_x
         out[..., _X] = 2.0 * centre_xy_m[0] - out[..., _X]
         out[..., _UX] = -out[..., _UX]
         out[..., _VX] = -out[..., _VX]
+        if memory:
+            out[..., _LDX] = -out[..., _LDX]
+            out[..., _LUX] = -out[..., _LUX]
     if "y" in axes:
         out[..., _Y] = 2.0 * centre_xy_m[1] - out[..., _Y]
         out[..., _UY] = -out[..., _UY]
         out[..., _VY] = -out[..., _VY]
+        if memory:
+            out[..., _LDY] = -out[..., _LDY]
+            out[..., _LUY] = -out[..., _LUY]
+    if memory and len(axes) == 1:
+        out[..., _SIDE] = -out[..., _SIDE]  # one reflection turns the other way
     return out
 
 

@@ -8,12 +8,16 @@
 | name            | the method it drives (fnn-moth, ...)                              |
 | architecture    | "fnn" or "lstm"                                                   |
 | window_length   | states per input: 1 (FNN), k (LSTM; policy/window.py)             |
-| input           | {name, shape, dtype}: shape [1, 8] (FNN) or [1, k, 8] (LSTM)      |
+| input           | {name, shape, dtype}: shape [1, n] (FNN) or [1, k, n] (LSTM), n   |
+|                 | the number of state_names (8, or 14 with M)                       |
 | output          | {name, shape, dtype}: shape [1, 2]                                |
-| state_names     | S, in order (policy/state.py STATE_NAMES), with t_definition      |
+| state_names     | S, in order (policy/state.py STATE_NAMES), with t_definition; or  |
+|                 | S then the detection memory M (policy/memory.py MEMORY_NAMES)     |
+| memory          | with M only: the bout rule M is computed with (MemoryParams)      |
 | command_names   | C, in order, and output_meaning                                   |
 | normalisation   | state_mean, state_std (8 each), command_mean, command_std (2 each)|
-|                 | the network reads (S - mean) / std and writes (C - mean) / std    |
+|                 | (n each with M) the network reads (S - mean) / std and writes     |
+|                 | (C - mean) / std                                                  |
 | training        | how it was trained (epochs, early stop, split, test MSE, ...)     |
 | provenance      | the dataset's provenance (policy/demos.py)                        |
 
@@ -30,12 +34,12 @@ import math
 from pathlib import Path
 from typing import Any
 
+from osl_lite.policy.memory import MEMORY_NAMES, MemoryParams
 from osl_lite.policy.onnx_ops import OnnxParseError, read_ops
 from osl_lite.policy.state import (
     COMMAND_NAMES,
     COMMAND_SIZE,
     STATE_NAMES,
-    STATE_SIZE,
     T_DEFINITION,
 )
 
@@ -48,6 +52,8 @@ OUTPUT_MEANING = (
     "C = (v_c cos psi_c, v_c sin psi_c) [m/s, world frame]: the policy's row heads for "
     "psi_c = atan2(C_y, C_x) (policy/state.py)"
 )
+# the two inputs a model may read: 000's S, or S and the detection memory M
+STATE_LAYOUTS: tuple[tuple[str, ...], ...] = (STATE_NAMES, STATE_NAMES + MEMORY_NAMES)
 
 
 class ContractError(ValueError):
@@ -63,17 +69,21 @@ def make_sidecar(
     provenance: dict[str, Any],
     input_name: str = "state",
     output_name: str = "command",
+    memory: MemoryParams | None = None,
 ) -> dict[str, Any]:
-    """The sidecar of a model, as `check_contract` expects it."""
-    input_shape = [1, STATE_SIZE] if architecture == "fnn" else [1, window_length, STATE_SIZE]
-    return {
+    """The sidecar of a model, as `check_contract` expects it; `memory` for a model that
+    reads S and M."""
+    names = STATE_NAMES if memory is None else STATE_NAMES + MEMORY_NAMES
+    width = len(names)
+    input_shape = [1, width] if architecture == "fnn" else [1, window_length, width]
+    sidecar = {
         "format": SIDECAR_FORMAT,
         "name": name,
         "architecture": architecture,
         "window_length": window_length,
         "input": {"name": input_name, "shape": input_shape, "dtype": "float32"},
         "output": {"name": output_name, "shape": [1, COMMAND_SIZE], "dtype": "float32"},
-        "state_names": list(STATE_NAMES),
+        "state_names": list(names),
         "t_definition": T_DEFINITION,
         "command_names": list(COMMAND_NAMES),
         "output_meaning": OUTPUT_MEANING,
@@ -81,6 +91,9 @@ def make_sidecar(
         "training": training,
         "provenance": provenance,
     }
+    if memory is not None:
+        sidecar["memory"] = memory.to_dict()
+    return sidecar
 
 
 def read_sidecar(path: Path) -> dict[str, Any]:
@@ -114,10 +127,18 @@ def check_sidecar(path: Path, sidecar: dict[str, Any]) -> None:
         _expect(path, "window_length of an FNN", window, 1)
     elif not isinstance(window, int) or isinstance(window, bool) or not 1 <= window <= 64:
         raise ContractError(f"{path}: window_length is {window!r}, expected an integer in 1..64")
-    _expect(path, "state_names", sidecar.get("state_names"), list(STATE_NAMES))
+    names = sidecar.get("state_names")
+    layouts = [list(layout) for layout in STATE_LAYOUTS]
+    if names not in layouts:
+        raise ContractError(f"{path}: state_names is {names!r}, expected one of {layouts}")
+    state_size = len(names)
+    if state_size > len(STATE_NAMES):
+        memory_params(path, sidecar)  # M needs the rule it was computed with
+    elif "memory" in sidecar:
+        raise ContractError(f"{path}: a memory object, but state_names has no M")
     _expect(path, "t_definition", sidecar.get("t_definition"), T_DEFINITION)
     _expect(path, "command_names", sidecar.get("command_names"), list(COMMAND_NAMES))
-    shape = [1, STATE_SIZE] if architecture == "fnn" else [1, window, STATE_SIZE]
+    shape = [1, state_size] if architecture == "fnn" else [1, window, state_size]
     for key, expected_shape in (("input", shape), ("output", [1, COMMAND_SIZE])):
         tensor = sidecar.get(key)
         if not isinstance(tensor, dict) or not isinstance(tensor.get("name"), str):
@@ -128,8 +149,8 @@ def check_sidecar(path: Path, sidecar: dict[str, Any]) -> None:
     if not isinstance(norm, dict):
         raise ContractError(f"{path}: normalisation must be an object")
     for key, size in (
-        ("state_mean", STATE_SIZE),
-        ("state_std", STATE_SIZE),
+        ("state_mean", state_size),
+        ("state_std", state_size),
         ("command_mean", COMMAND_SIZE),
         ("command_std", COMMAND_SIZE),
     ):
@@ -144,6 +165,16 @@ def check_sidecar(path: Path, sidecar: dict[str, Any]) -> None:
             )
         if key.endswith("_std") and not all(v > 0 for v in values):
             raise ContractError(f"{path}: normalisation.{key} must be > 0, got {values}")
+
+
+def memory_params(path: Path, sidecar: dict[str, Any]) -> MemoryParams | None:
+    """The sidecar's MemoryParams (None for a model of S alone); ContractError if malformed."""
+    if len(sidecar.get("state_names", ())) == len(STATE_NAMES):
+        return None
+    try:
+        return MemoryParams.from_dict(sidecar.get("memory"))
+    except ValueError as exc:
+        raise ContractError(f"{path}: {exc}") from None
 
 
 def check_ops(path: Path, model: bytes) -> None:

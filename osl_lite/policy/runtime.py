@@ -22,8 +22,10 @@ from osl_lite.policy.contract import (
     check_ops,
     check_session,
     check_sidecar,
+    memory_params,
     read_sidecar,
 )
+from osl_lite.policy.memory import MemoryParams
 from osl_lite.shipped_models import shipped_models_dir
 
 MODELS_DIR_ENV = "OSL_LITE_MODELS_DIR"  # where a robot keeps models_onnx/, if not the checkout
@@ -58,6 +60,7 @@ class PolicyModel:
     sidecar: dict[str, Any]
     session: Any
     window_length: int
+    memory: MemoryParams | None  # the rule of M for a model that reads it (policy/memory.py)
 
     @classmethod
     def load(cls, path: Path) -> PolicyModel:
@@ -83,7 +86,8 @@ class PolicyModel:
             message = " ".join(str(exc).split())
             raise ContractError(f"{path}: onnxruntime cannot load it: {message}") from None
         check_session(path, session, sidecar)
-        model = cls(path, sidecar, session, int(sidecar["window_length"]))
+        memory = memory_params(sidecar_path, sidecar)
+        model = cls(path, sidecar, session, int(sidecar["window_length"]), memory)
         model._prepare()
         return model
 
@@ -96,9 +100,11 @@ class PolicyModel:
         self._input_name = self.sidecar["input"]["name"]
         self._output_names = [self.sidecar["output"]["name"]]
         self._input_shape = tuple(self.sidecar["input"]["shape"])
+        self.state_size = int(self._input_shape[-1])  # 8 (S) or 14 (S and M)
 
     def command(self, window: np.ndarray) -> tuple[float, float]:
-        """C [m/s] for a (window_length, 8) window of raw S (an FNN's window is one S)."""
+        """C [m/s] for a (window_length, state_size) window of raw S (and M, if the model
+        reads it); an FNN's window is one state."""
         # z = (S - mean) / std
         z = ((window - self._s_mean) * self._s_inv_std).reshape(self._input_shape)
         (out,) = self.session.run(self._output_names, {self._input_name: z})

@@ -15,13 +15,14 @@ from osl_lite.policy.state import STATE_SIZE
 
 
 class StateWindow:
-    """The last `length` states of a trial, oldest first, as one (length, 8) array."""
+    """The last `length` states of a trial, oldest first, as one (length, width) array
+    (width 8 for S, 14 for S and the detection memory M, policy/memory.py)."""
 
-    def __init__(self, length: int) -> None:
+    def __init__(self, length: int, width: int = STATE_SIZE) -> None:
         if length < 1:
             raise ValueError(f"a window holds at least one state, got {length}")
         self.length = length
-        self._window = np.zeros((length, STATE_SIZE), dtype=np.float32)
+        self._window = np.zeros((length, width), dtype=np.float32)
         self.reset()
 
     def reset(self) -> None:
@@ -39,7 +40,7 @@ class StateWindow:
 
 
 def trial_windows(states: np.ndarray, length: int) -> np.ndarray:
-    """Every step's window of one trial's (n, 8) states: (n, length, 8), as StateWindow."""
+    """Every step's window of one trial's (n, w) states: (n, length, w), as StateWindow."""
     n = len(states)
     # index of S_{i-length+1+j}, clipped at the trial's first state
     index = np.arange(n)[:, None] - (length - 1) + np.arange(length)[None, :]
