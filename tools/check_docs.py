@@ -770,7 +770,9 @@ def bench_policy() -> str:
     policy = _load("results/bench.json")["policy"]
     rows = ["| figure | target | measured |", "|---|---|---|"]
     targets = {"fnn_us": "p99 <= 50 us", "lstm_us": "p99 <= 100 us"}
-    for key in ("fnn_us", "lstm_us", "numpy_fnn_us", "numpy_lstm_us"):
+    for key in ("fnn_us", "lstm_us", "numpy_fnn_us", "numpy_lstm_us", "memory_us"):
+        if key not in policy:  # memory_us: from the bench of session 8 on
+            continue
         rows.append(
             f"| `{key}` p50 / p99 / max ({policy[key]['samples']:,} queries) | "
             f"{targets.get(key, '-')} | {_p(policy[key], ('p50', 'p99', 'max'), 'us', 1)} |"

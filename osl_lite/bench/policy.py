@@ -5,6 +5,9 @@ lstm-moth (policy/runtime.py: 1 intra-op thread, sequential), batch 1, on z-scor
 windows from a seeded generator; `numpy_fnn_us`, `numpy_lstm_us`: the same networks,
 weights read from the same files, as a numpy forward pass (policy/numpy_forward.py), in
 the same run. The network call alone is timed (the z-scoring is the same for both).
+`memory_us`: one step of the detection memory M (policy/memory.py `DetectionMemory.update`,
+the moth's bout rule at 10 Hz), which a model that reads M adds to each query, on a seeded
+sequence of states whose reading rises in puffs and decays.
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ import time
 import numpy as np
 
 from osl_lite.bench.stats import percentiles_us
+from osl_lite.config import ControllerConfig
+from osl_lite.policy.memory import DetectionMemory, MemoryParams
 from osl_lite.policy.numpy_forward import NumpyPolicy
 from osl_lite.policy.runtime import PolicyModel, models_dir
 
@@ -52,4 +57,18 @@ def bench_policy(queries: int = POLICY_QUERIES) -> dict:
         numpy_ns = _time_calls(numpy_policy.forward, inputs)
         results[f"{arch}_us"] = percentiles_us(ort_ns)
         results[f"numpy_{arch}_us"] = percentiles_us(numpy_ns)
+    memory = DetectionMemory(MemoryParams.from_config(ControllerConfig()))
+    results["memory_us"] = percentiles_us(_time_calls(memory.update, _puff_states(queries, rng)))
     return results
+
+
+def _puff_states(n: int, rng: np.random.Generator) -> np.ndarray:
+    """(n, 8) S at 10 Hz: rho decays to 300 counts (15 s) and jumps on puffs 1 s in 10."""
+    states = np.zeros((n, 8), dtype=np.float32)
+    states[:, 0] = 0.1 * np.arange(n)
+    states[:, 4:6] = np.cumsum(rng.normal(0.0, 0.01, (n, 2)), axis=0)
+    rho = 300.0
+    for i in range(n):
+        rho = 300.0 + (rho - 300.0) * np.exp(-0.1 / 15.0) + (30.0 if rng.random() < 0.1 else 0.0)
+        states[i, 3] = rho + rng.normal(0.0, 2.0)
+    return states

@@ -7,7 +7,8 @@
   the whole loop included (simulator physics, sensors, controller).
 
 - policy: the learned policies' query time through onnxruntime (fnn_us, lstm_us) and as
-  a plain numpy forward pass (numpy_fnn_us, numpy_lstm_us), batch 1 (bench/policy.py).
+  a plain numpy forward pass (numpy_fnn_us, numpy_lstm_us), batch 1, and one step of
+  the detection memory M (memory_us) (bench/policy.py).
 
 - plume: the plume step at 100, 1,000 and 3,000 live puffs in the meandering wind, and a
   10,000-point concentration query (bench/plume.py).
@@ -90,7 +91,7 @@ BENCH_GROUPS: tuple[str, ...] = (
     "bayes_step_us",
     "serial.decode_frames_per_s, serial.loop_latency_ms",
     "plume.step_us, plume.field_ms",
-    "policy.fnn_us, policy.lstm_us, policy.numpy_fnn_us, policy.numpy_lstm_us",
+    "policy.fnn_us, policy.lstm_us, policy.numpy_fnn_us, policy.numpy_lstm_us, policy.memory_us",
     "detector",
 )
 
@@ -121,7 +122,8 @@ def run_benchmarks(announce: Callable[[str], None] = lambda name: None) -> dict:
     announce("plume.step_us, plume.field_ms (100, 1000, 3000 live puffs, meandering wind)")
     results["plume"] = bench_plume()
     announce(
-        "policy.fnn_us, policy.lstm_us, policy.numpy_fnn_us, policy.numpy_lstm_us "
+        "policy.fnn_us, policy.lstm_us, policy.numpy_fnn_us, policy.numpy_lstm_us, "
+        "policy.memory_us "
         f"({POLICY_QUERIES} queries each, onnxruntime and numpy)"
     )
     results["policy"] = bench_policy()
