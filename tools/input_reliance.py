@@ -8,7 +8,9 @@ angle is what they carry) the dataset's values of that input are shuffled across
 network's heading psi = atan2(C_y, C_x) is compared with the label's on the steps that have
 one. It prints, for the dataset as it is and for each input shuffled, the median absolute
 heading error [deg] and the share of steps more than 60 deg off. An input whose shuffling
-leaves the error where it was is one the network does not use.
+leaves the error where it was is one the network does not use. A model that reads the
+detection memory M (policy/memory.py) has M computed from each trial's S first, and M's
+inputs shuffled the same way (the LDP offset and the LDP wind each as a pair).
 
 The heading error is what drives the robot: the imitate row heads for psi and cruises at
 the rows' one speed (policy/planner.py), so |C| matters less than its angle.
@@ -25,8 +27,8 @@ import numpy as np
 
 from osl_lite.policy import demos
 from osl_lite.policy.contract import ContractError
+from osl_lite.policy.memory import with_memory
 from osl_lite.policy.runtime import PolicyModel
-from osl_lite.policy.state import STATE_NAMES
 from osl_lite.policy.window import trial_windows
 
 OFF_DEG = 60.0  # a heading this far off the label's is counted as wrong [deg]
@@ -37,15 +39,35 @@ INPUTS: dict[str, tuple[str, ...]] = {
     "x, y": ("x_m", "y_m"),
     "v": ("vx_mps", "vy_mps"),
 }
+MEMORY_INPUTS: dict[str, tuple[str, ...]] = {
+    "since bout": ("since_bout_s",),
+    "LDP offset": ("ldp_dx_m", "ldp_dy_m"),
+    "LDP wind": ("ldp_ux_mps", "ldp_uy_mps"),
+    "side": ("side",),
+}
 
 
-def heading_errors_deg(model: PolicyModel, arrays: dict, step: int = 1) -> np.ndarray:
-    """|psi_net - psi_label| [deg] on every `step`-th labelled step, trial by trial."""
+def model_states(model: PolicyModel, arrays: dict) -> np.ndarray:
+    """The inputs the model reads at every step: S, or S and M (M trial by trial)."""
+    if model.memory is None:
+        return arrays["states"]
+    trial_index = arrays["trial_index"]
+    bounds = np.flatnonzero(np.diff(trial_index)) + 1
+    parts = np.split(arrays["states"], bounds)
+    return np.concatenate([with_memory(part, model.memory) for part in parts])
+
+
+def heading_errors_deg(
+    model: PolicyModel, arrays: dict, step: int = 1, inputs: np.ndarray | None = None
+) -> np.ndarray:
+    """|psi_net - psi_label| [deg] on every `step`-th labelled step, trial by trial;
+    `inputs` the states the model reads (model_states), if not the dataset's S."""
     errors = []
     trial_index = arrays["trial_index"]
+    inputs = arrays["states"] if inputs is None else inputs
     for trial in np.unique(trial_index):
         rows = np.flatnonzero(trial_index == trial)
-        states, commands = arrays["states"][rows], arrays["commands"][rows]
+        states, commands = inputs[rows], arrays["commands"][rows]
         windows = trial_windows(states, model.window_length).astype(np.float32)
         for i in range(0, len(rows), step):
             if not np.isfinite(commands[i]).all():
@@ -56,21 +78,26 @@ def heading_errors_deg(model: PolicyModel, arrays: dict, step: int = 1) -> np.nd
     return np.degrees(np.asarray(errors))
 
 
-def shuffled(arrays: dict, columns: tuple[str, ...], seed: int) -> dict:
-    """The dataset with `columns` of S permuted across all its steps (rows kept together)."""
-    index = [STATE_NAMES.index(name) for name in columns]
-    states = arrays["states"].copy()
+def shuffled(
+    states: np.ndarray, names: list[str], columns: tuple[str, ...], seed: int
+) -> np.ndarray:
+    """`states` with `columns` (of `names`) permuted across all steps (rows kept together)."""
+    index = [names.index(name) for name in columns]
+    states = states.copy()
     order = np.random.default_rng(seed).permutation(len(states))
     states[:, index] = states[order][:, index]
-    return {**arrays, "states": states}
+    return states
 
 
 def reliance(model: PolicyModel, arrays: dict, seed: int = 0, step: int = 1) -> dict:
     """{"as is" or an input's name: (median error [deg], share over OFF_DEG)}."""
     result = {}
-    for name, columns in [("as is", ()), *INPUTS.items()]:
-        data = arrays if not columns else shuffled(arrays, columns, seed)
-        errors = heading_errors_deg(model, data, step)
+    inputs = model_states(model, arrays)
+    names = list(model.sidecar["state_names"])
+    groups = {**INPUTS, **(MEMORY_INPUTS if model.memory is not None else {})}
+    for name, columns in [("as is", ()), *groups.items()]:
+        data = inputs if not columns else shuffled(inputs, names, columns, seed)
+        errors = heading_errors_deg(model, arrays, step, data)
         result[name] = (float(np.median(errors)), float(np.mean(errors > OFF_DEG)))
     return result
 
