@@ -29,6 +29,7 @@ from osl_lite.types import Pose
 
 MODELS = ("fnn-moth", "lstm-moth", "fnn-bayes", "lstm-bayes")
 ROOT = Path(__file__).resolve().parent.parent
+S_ONLY = "fnn-bayes"  # a shipped FNN that reads S alone (fnn-moth reads S and M)
 
 
 def percept(t_s: float, x: float, y: float, yaw: float, air=None, adc: int = 400) -> Percept:
@@ -254,8 +255,8 @@ def test_a_tiny_seeded_training_run_lowers_its_loss(tmp_path):
 @pytest.fixture()
 def model_copy(tmp_path):
     for suffix in (".onnx", ".json"):
-        shutil.copy(models_dir() / f"fnn-moth{suffix}", tmp_path / f"fnn-moth{suffix}")
-    return tmp_path / "fnn-moth.onnx"
+        shutil.copy(models_dir() / f"{S_ONLY}{suffix}", tmp_path / f"{S_ONLY}{suffix}")
+    return tmp_path / f"{S_ONLY}.onnx"
 
 
 def _edit_sidecar(path: Path, edit) -> None:
@@ -314,7 +315,7 @@ def _bad_model(tmp_path: Path, name: str, nodes, opset_domains=(("", 17),), shap
     model = helper.make_model(graph, opset_imports=opsets)
     path = tmp_path / f"{name}.onnx"
     onnx.save(model, str(path))
-    shutil.copy(models_dir() / "fnn-moth.json", path.with_suffix(".json"))
+    shutil.copy(models_dir() / f"{S_ONLY}.json", path.with_suffix(".json"))
     return path
 
 

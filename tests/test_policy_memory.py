@@ -150,9 +150,10 @@ def test_the_policy_planner_feeds_the_memory_training_computes(tmp_path):
 # ------------------------------------------------------------------------ the contract
 @pytest.fixture()
 def model_copy(tmp_path):
+    """A copy of fnn-bayes: an FNN of S alone."""
     for suffix in (".onnx", ".json"):
-        shutil.copy(models_dir() / f"fnn-moth{suffix}", tmp_path / f"fnn-moth{suffix}")
-    return tmp_path / "fnn-moth.onnx"
+        shutil.copy(models_dir() / f"fnn-bayes{suffix}", tmp_path / f"fnn-bayes{suffix}")
+    return tmp_path / "fnn-bayes.onnx"
 
 
 def _with_m(data: dict) -> None:
@@ -184,3 +185,25 @@ def test_a_memory_sidecar_that_differs_is_refused_with_what_differs(model_copy, 
     with pytest.raises(ContractError) as caught:
         PolicyModel.load(model_copy)
     assert says in str(caught.value) and "\n" not in str(caught.value)
+
+
+@pytest.mark.parametrize(
+    ("edit", "says"),
+    [
+        (lambda d: d.pop("memory"), "memory must be an object with exactly"),
+        (lambda d: d["memory"].pop("since_cap_s"), "memory must be an object with exactly"),
+        (lambda d: d.update(state_names=list(STATE_NAMES)), "a memory object, but state_names"),
+    ],
+)
+def test_the_shipped_fnn_moth_reads_m_and_its_sidecar_must_say_how(tmp_path, edit, says):
+    for suffix in (".onnx", ".json"):
+        shutil.copy(models_dir() / f"fnn-moth{suffix}", tmp_path / f"fnn-moth{suffix}")
+    model = PolicyModel.load(tmp_path / "fnn-moth.onnx")
+    assert model.state_size == 14 and model.memory == PARAMS
+    sidecar_path = tmp_path / "fnn-moth.json"
+    data = json.loads(sidecar_path.read_text())
+    edit(data)
+    sidecar_path.write_text(json.dumps(data))
+    with pytest.raises(ContractError, match=None) as caught:
+        PolicyModel.load(tmp_path / "fnn-moth.onnx")
+    assert says in str(caught.value)

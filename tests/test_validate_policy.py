@@ -58,3 +58,22 @@ def test_the_training_commands_in_the_docs_draw_none_of_the_validation_arenas(lo
     for count, first in ranges:
         drawn = range(int(first or 0), int(first or 0) + int(count))
         assert validation.isdisjoint(drawn), (first, count)
+
+
+def test_seed_draws_the_sets_trials_again_with_other_seeds(load_tool, monkeypatch, capsys):
+    tool = load_tool("validate_policy")
+    calls = []
+
+    def fake_record(expert, trials, out, seed, scenarios, driver):
+        calls.append((expert, trials, seed, driver))
+        return {"found": trials - 1}
+
+    monkeypatch.setattr(tool, "record", fake_record)
+    assert (
+        tool.main(["--driver", "fnn-moth", "--no-expert", "--sets", "open", "--seed", "19000"]) == 0
+    )
+    assert calls == [("moth", 80, 19000, "fnn-moth")]
+    assert capsys.readouterr().out == "open: fnn-moth 79/80\n"
+    calls.clear()
+    assert tool.main(["--driver", "lstm-moth", "--sets", "upwind"]) == 0
+    assert calls == [("moth", 40, tool.SEED, "lstm-moth"), ("moth", 40, tool.SEED, None)]

@@ -18,7 +18,9 @@ The training commands use no drawn arena from r900 to r1127 or from r2000 to r39
 (docs/policies.md, "Making them again"); the wall set ends at r1127, the upwind set at
 r2680, the corner set at r3995. It runs the trials through
 `osl-lite demos`' recorder (the driver drives, the expert labels in shadow) and prints
-found / trials for the expert and the driver on each set.
+found / trials for the expert and the driver on each set. `--seed` draws the same sets'
+trials again with other seeds (trial i of a set runs with seed SEED + i): more trials on
+the same arenas, where two networks are too close to tell apart.
 """
 
 from __future__ import annotations
@@ -66,10 +68,12 @@ def validation_sets(
     }
 
 
-def found(expert: str, driver: str | None, scenarios: tuple[str, ...], trials: int) -> int:
+def found(
+    expert: str, driver: str | None, scenarios: tuple[str, ...], trials: int, seed: int = SEED
+) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         provenance = record(
-            expert, trials, Path(tmp) / "validation.npz", SEED, scenarios=scenarios, driver=driver
+            expert, trials, Path(tmp) / "validation.npz", seed, scenarios=scenarios, driver=driver
         )
     return int(provenance["found"])
 
@@ -81,14 +85,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--sets", nargs="+", choices=SETS, default=list(SETS), help="the sets to run (all)"
     )
+    parser.add_argument(
+        "--seed", type=int, default=SEED, help=f"the first trial's seed (default {SEED})"
+    )
     args = parser.parse_args(argv)
     expert = args.driver.split("-")[1]
     for name, (scenarios, trials) in validation_sets().items():
         if name not in args.sets:
             continue
-        line = f"{name}: {args.driver} {found(expert, args.driver, scenarios, trials)}/{trials}"
+        driven = found(expert, args.driver, scenarios, trials, args.seed)
+        line = f"{name}: {args.driver} {driven}/{trials}"
         if not args.no_expert:
-            line += f", {expert} {found(expert, None, scenarios, trials)}/{trials}"
+            line += f", {expert} {found(expert, None, scenarios, trials, args.seed)}/{trials}"
         print(line, flush=True)
     return 0
 
