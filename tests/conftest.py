@@ -1,4 +1,5 @@
-"""Shared fixtures (the host build of the sensor board's C code) and the hypothesis profiles.
+"""Shared fixtures (the host build of the sensor board's C code, the tools as modules), the
+hypothesis profiles, and the suite on two processes where pytest-xdist is installed.
 
 Hypothesis runs under one of two profiles:
 
@@ -34,6 +35,20 @@ CI_EXAMPLES = 100  # examples per property test under "ci" (hypothesis's own def
 settings.register_profile("ci", max_examples=CI_EXAMPLES, deadline=None, database=None)
 settings.register_profile("explore", max_examples=10 * CI_EXAMPLES, deadline=None, print_blob=True)
 settings.load_profile("ci")
+
+
+WORKERS = 2  # pytest-xdist's processes when the command line names none: the 2-core machine
+
+
+@pytest.hookimpl(tryfirst=True)  # before xdist's own pytest_cmdline_main reads -n
+def pytest_cmdline_main(config: pytest.Config) -> None:
+    """Run on WORKERS processes when pytest-xdist is installed and the command line says
+    nothing of it (no -n, no -p no:xdist); without xdist the suite runs in one process.
+    Never in a worker: xdist runs this hook there too, with -n cleared."""
+    if hasattr(config, "workerinput"):  # an xdist worker
+        return
+    if config.pluginmanager.hasplugin("xdist") and config.getoption("numprocesses") is None:
+        config.option.numprocesses = WORKERS
 
 
 @pytest.hookimpl(tryfirst=True)  # before hypothesis's own pytest_configure reads the seed

@@ -106,9 +106,16 @@ def wait_for(condition: Callable[[], bool], timeout_s: float, what: str) -> None
 
 
 def wait_sim_s(emulator: RobotEmulator, duration_s: float) -> None:
-    """Wait until the emulator's simulated clock has moved on by duration_s."""
+    """Wait until the emulator's simulated clock has moved on by duration_s; this thread
+    is the one waiting (no host runs meanwhile), so each 10 ms since its last look at the
+    clock counts as an empty read (osl_lite/emulator/clock.py) and time moves on."""
     until_s = emulator.clock() + duration_s
-    wait_for(lambda: emulator.clock() >= until_s, 10.0 + 2 * duration_s, f"{duration_s} s")
+
+    def moved_on() -> bool:
+        emulator.clock.host_waited()  # since the last look, 10 ms ago
+        return emulator.clock() >= until_s
+
+    wait_for(moved_on, 10.0 + 2 * duration_s, f"{duration_s} s")
 
 
 def stale_age_s(reason: str) -> float:

@@ -1,5 +1,6 @@
 """The robot emulator on pseudo-terminals, driven by the real serial code end to end."""
 
+import itertools
 import math
 import os
 import queue
@@ -166,6 +167,38 @@ def test_the_firmware_heartbeat_timeout_stops_the_robot_after_500_ms():
             assert emulator.velocity_command() == (20, 0)  # the table keeps the last write
         finally:
             port.close()
+
+
+def test_a_slow_host_is_never_overtaken_on_simulated_time():
+    """The clock moves on without an answer only once the host's reads come back empty
+    (osl_lite/emulator/clock.py), never after some wall time: a host that takes 80 ms of
+    wall time between a sample and its velocity write gets one physics step per answer
+    and every sample, and one that waits for a paused board still sees time go by."""
+    with running_emulator() as emulator:
+        board_port = open_port(emulator.paths[1], baud=115200)
+        opencr_port = open_port(emulator.paths[0])
+        try:
+            board = SensorBoardLink(board_port, emulator.clock)
+            master = DxlMaster(opencr_port, clock=emulator.clock)
+            board.wait_hello(3.0)
+            arrivals_s = []
+            for _ in range(4):
+                assert board.wait(emulator.clock() + 1.0) is not None
+                arrivals_s.append(board.last_value_s)
+                steps = emulator.steps
+                time.sleep(0.08)  # a long controller step on a loaded machine
+                assert emulator.steps == steps, "the emulator stepped while the host computed"
+                master.send(opencr.velocity_packet(Command(0.0, 0.0)), opencr.OPENCR_ID)
+            assert board.skipped_samples == 0
+            assert [round(b - a, 6) for a, b in itertools.pairwise(arrivals_s)] == [0.1] * 3
+            assert board.wait(emulator.clock() + 1.0) is not None  # the last answer's
+            emulator.pause_sensors = True
+            start_s = emulator.clock()
+            assert board.wait(start_s + 0.5) is None  # no sample: the wait's empty reads ...
+            assert emulator.clock() >= start_s + 0.5  # ... moved the clock to its deadline
+        finally:
+            board_port.close()
+            opencr_port.close()
 
 
 @pytest.mark.realtime

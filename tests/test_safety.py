@@ -1,13 +1,14 @@
 """Every way a robot run stops, proven against the emulator: motors zero, torque off,
 the reason logged, the step log flushed."""
 
-import contextlib
 import dataclasses
 import json
+import logging
 import os
 import re
 import signal
 import socket
+import struct
 import subprocess
 import threading
 import time
@@ -27,6 +28,9 @@ from emulator_harness import (
     wait_sim_s,
 )
 
+from osl_lite.hw import robot_run
+from osl_lite.hw.opencr import control_table as opencr
+from osl_lite.hw.opencr import dynamixel as dxl
 from osl_lite.hw.params import RobotIoParams, SafetyParams
 from osl_lite.hw.robot_run import StartError
 from osl_lite.hw.safety import OutsideArena, SignalGuard, StopRequested, check_pose_in_arena
@@ -54,27 +58,35 @@ def start_run(emulator, out, *extra: str) -> subprocess.Popen:
 
 
 @pytest.mark.realtime
-@pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
-def test_a_signal_stops_the_motors_and_flushes_the_log(tmp_path, signum, code):
+def test_smoke_two_signals_stop_the_osl_lite_run_process(tmp_path):
+    """The one wall-clock check of the stop path (a separate process cannot share the
+    simulated clock): `osl-lite run` against a real-time emulator, SIGTERM and then SIGINT
+    2 ms later: exit 143 with the reason, the summary line, run.json and the step log
+    written, no traceback. The margins are wide (20 s to start, 60 s to stop); every
+    other stop is proven on simulated time below."""
     out = tmp_path / "run"
     with running_emulator(start_pose=FAR_START, realtime=True) as emulator:
         proc = start_run(emulator, out)
         try:
             wait_for(lambda: emulator.velocity_command()[0] > 0, 20, "the robot to drive")
-            wait_for(lambda: emulator.velocity_writes > 8, 10, "a few steps")
+            wait_for(lambda: emulator.velocity_writes > 8, 20, "a few steps")
             assert emulator.torque_enabled()
-            proc.send_signal(signum)
-            _, err = proc.communicate(timeout=15)
+            proc.send_signal(signal.SIGTERM)
+            time.sleep(0.002)
+            proc.send_signal(signal.SIGINT)
+            out_text, err = proc.communicate(timeout=60)
         finally:
             if proc.poll() is None:
                 proc.kill()
                 proc.communicate()
         assert motors_stopped(emulator)
-    assert proc.returncode == code
-    name = signal.Signals(signum).name
-    assert f"stopped (stopped): {name} received; motors stopped" in err
+    assert proc.returncode == 143, err
+    assert "Traceback" not in err
+    assert "stopped (stopped): SIGTERM received; motors stopped" in err
+    assert out_text.startswith("stopped ("), "the summary line was not printed"
     summary = json.loads((out / "latest" / "run.json").read_text())
     assert summary["outcome"] == "stopped" and summary["motors_stopped"] is True
+    assert summary["exit_code"] == 143 and summary["reason"] == "SIGTERM received"
     rows = log_rows(out / "latest" / "steps.csv")
     # every completed step is in the log (the one the signal cut may be missing); the
     # emulator's > 8 velocity writes include some that are no logged step (the start's
@@ -82,50 +94,85 @@ def test_a_signal_stops_the_motors_and_flushes_the_log(tmp_path, signum, code):
     assert summary["steps"] - 1 <= len(rows) <= summary["steps"] and len(rows) >= 5
 
 
-@pytest.mark.realtime
-def test_a_second_signal_2_ms_after_the_first_never_cuts_the_record_short(tmp_path):
-    """Eight runs, each stopped by two signals 2 ms apart (SIGTERM, SIGINT in turn):
-    every one exits 143 / 130 with run.json and the summary written, no traceback. The
-    eight run at once, each against its own emulator, so the test takes seconds."""
-    runs = 8
-    with contextlib.ExitStack() as stack:
-        emulators = [
-            stack.enter_context(running_emulator(start_pose=FAR_START, realtime=True))
-            for _ in range(runs)
-        ]
-        procs = [start_run(emulator, tmp_path / f"run{k}") for k, emulator in enumerate(emulators)]
-        signals = [(signal.SIGTERM, 143), (signal.SIGINT, 130)]
-        outputs = []
-        try:
-            signalled = set()
-            deadline_s = time.monotonic() + 30
-            while len(signalled) < runs:
-                assert time.monotonic() < deadline_s, "the searches did not all start"
-                for k, emulator in enumerate(emulators):
-                    # three steps of the search written: the stop path is what is tested
-                    if k not in signalled and emulator.velocity_writes > 3:
-                        procs[k].send_signal(signals[k % 2][0])
-                        time.sleep(0.002)
-                        procs[k].send_signal(signals[k % 2][0])
-                        signalled.add(k)
-                time.sleep(0.005)
-            outputs = [proc.communicate(timeout=15) for proc in procs]
-        finally:
-            for proc in procs:
-                if proc.poll() is None:
-                    proc.kill()
-                    proc.communicate()
-        assert all(motors_stopped(emulator) for emulator in emulators)
-    for k, (proc, (stdout, err)) in enumerate(zip(procs, outputs)):
-        signum, code = signals[k % 2]
-        name = signal.Signals(signum).name
-        assert proc.returncode == code, err
-        assert "Traceback" not in err
-        assert f"stopped (stopped): {name} received" in err
-        assert stdout.startswith("stopped ("), "the summary line was not printed"
-        summary = json.loads((tmp_path / f"run{k}" / "latest" / "run.json").read_text())
-        assert summary["outcome"] == "stopped" and summary["exit_code"] == code
-        assert summary["reason"].startswith(f"{name} received")
+def is_write_of(packet, address: int, value: bytes) -> bool:
+    """A WRITE instruction of `value` at `address` of the control table."""
+    return (
+        packet.instruction == dxl.INST_WRITE
+        and packet.params[:2] == struct.pack("<H", address)
+        and packet.params[2:] == value
+    )
+
+
+# where the second signal lands: in the first one's wake (still inside the step), while
+# the stop writes velocity zero, while it turns torque off, while run.json is written
+SECOND_SIGNAL_AT = ("at-once", "velocity-zero", "torque-off", "run-json")
+
+
+@pytest.mark.parametrize("second_at", SECOND_SIGNAL_AT)
+@pytest.mark.parametrize(
+    "first, second, code",
+    [(signal.SIGTERM, signal.SIGINT, 143), (signal.SIGINT, signal.SIGTERM, 130)],
+)
+def test_a_second_signal_during_the_stop_never_cuts_the_record_short(
+    tmp_path, monkeypatch, caplog, first, second, code, second_at
+):
+    """On simulated time, in this process: the first signal at step 3, the second at each
+    point of the stop path in turn (sent by the emulated OpenCR as the stop's packet
+    arrives, so it lands while the host waits for the reply). The run stops with the
+    first's reason and exit status, the second is only logged, the motors stop, the step
+    log and run.json are whole."""
+    sent: list[str] = []
+
+    def send(signum):
+        sent.append(signal.Signals(signum).name)
+        os.kill(os.getpid(), signum)
+
+    def hook(step):
+        if step == 3:
+            try:
+                send(first)
+                time.sleep(5.0)  # the handler raises here, at once
+            finally:
+                if second_at == "at-once":
+                    send(second)
+
+    stop_packets = {
+        "velocity-zero": (opencr.ADDR_CMD_VELOCITY, opencr.velocity_bytes(STOP)),
+        "torque-off": (opencr.ADDR_TORQUE_ENABLE, b"\x00"),
+    }
+    write_json = robot_run.write_json_atomic
+
+    def write_json_after_a_signal(path, data):
+        if second_at == "run-json":
+            send(second)
+        write_json(path, data)
+
+    monkeypatch.setattr(robot_run, "write_json_atomic", write_json_after_a_signal)
+    caplog.set_level(logging.INFO, logger="osl_lite.robot")
+    with running_emulator(start_pose=FAR_START) as emulator:
+        handle = emulator.slave.handle
+
+        def handle_and_signal(packet, now_s):
+            stopping = len(sent) == 1 and second_at in stop_packets
+            if stopping and is_write_of(packet, *stop_packets[second_at]):
+                send(second)  # before the reply: the host is waiting for it
+            return handle(packet, now_s)
+
+        emulator.slave.handle = handle_and_signal
+        summary = search(
+            emulator, tmp_path / "run", start_pose=FAR_START, controller=HookedController(hook)
+        )
+        assert motors_stopped(emulator)
+    first_name, second_name = signal.Signals(first).name, signal.Signals(second).name
+    assert sent == [first_name, second_name]
+    assert (summary.outcome, summary.exit_code, summary.motors_stopped) == ("stopped", code, True)
+    assert summary.reason == f"{first_name} received"
+    assert f"{second_name} received while stopping: the stop goes on" in caplog.text
+    assert f"stopped (stopped): {first_name} received; motors stopped" in caplog.text
+    record = json.loads((tmp_path / "run" / "latest" / "run.json").read_text())
+    assert record["outcome"] == "stopped" and record["exit_code"] == code
+    assert record["reason"] == summary.reason and record["steps"] == summary.steps == 3
+    assert len(log_rows(tmp_path / "run" / "latest" / "steps.csv")) == 3
 
 
 @pytest.mark.realtime
@@ -352,14 +399,18 @@ def test_a_stale_sensor_stays_the_reason_when_the_stop_itself_then_fails(tmp_pat
     params = RobotIoParams(safety=SafetyParams(stale_sensor_s=1.0))
     with running_emulator(start_pose=FAR_START) as emulator:
 
-        def silence_opencr():
-            wait_sim_s(emulator, 0.3)
-            emulator.slave.dxl_id = 99
+        def silence_opencr_after(paused_s):
+            def after_tick(now_s):
+                if now_s >= paused_s + 0.3:
+                    emulator.slave.dxl_id = 99
+
+            return after_tick
 
         def hook(step):
             if step == 8:
                 emulator.pause_sensors = True  # stale 1 s from now ...
-                threading.Thread(target=silence_opencr).start()  # ... the OpenCR gone before
+                # ... the OpenCR gone 0.3 s (simulated) before that
+                emulator.after_tick = silence_opencr_after(emulator.clock())
 
         summary = search(
             emulator,

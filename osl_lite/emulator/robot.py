@@ -52,7 +52,7 @@ import time
 import tty
 from collections.abc import Callable
 
-from osl_lite.emulator.clock import IDLE_TICK_WALL_S, SimulatedClock
+from osl_lite.emulator.clock import SimulatedClock
 from osl_lite.emulator.opencr_slave import OpenCrSlave
 from osl_lite.hw.lds02.decoder import Lds02Streamer
 from osl_lite.hw.opencr import control_table as opencr
@@ -68,6 +68,7 @@ HELLO_PERIOD_S = 1.0  # [s] as the sketch
 SKETCH_VERSION = 0xE0  # the emulator's "sketch version" in its Hello
 GARBAGE = b"\x13\x37\x00\xff"  # what a corrupted stretch of line looks like here
 BATTERY_V = 12.0  # [V]
+LOCKSTEP_POLL_WALL_S = 0.005  # [s] on simulated time, how long one wait for the host lasts
 _INT32 = 1 << 32
 
 
@@ -125,6 +126,8 @@ class RobotEmulator:
         self.latencies_s: list[float] = []
         self._sample_sent_s: float | None = None
         self._answered = False  # a velocity write came since the last physics step
+        # for tests: called after each physics step with its time [s] (simulated time only)
+        self.after_tick: Callable[[float], None] | None = None
         self.reached_source_s: float | None = None
         self.steps = 0
         self._wind_seq = 0
@@ -214,31 +217,45 @@ class RobotEmulator:
 
     def _serve_lockstep(self, stop: threading.Event, clock: SimulatedClock) -> None:
         """Simulated time (osl_lite/emulator/clock.py): the next physics step comes as soon
-        as the host answered the last sample with a velocity write, or after
-        IDLE_TICK_WALL_S of wall time when it did not (a paused device, a host still
-        starting); each step advances the clock by one control period."""
+        as the host answered the last sample with a velocity write, or once the host says
+        it is waiting (`clock.host_is_waiting()`: a paused device, a silent OpenCR id, a
+        host starting up) and nothing it sent is still unread here; each step advances
+        the clock by one control period."""
         self._send_hello(clock())
-        last_tick_wall_s = time.monotonic()
+        clock.clear_waits()
         while not stop.is_set():
-            wait_s = max(0.0, IDLE_TICK_WALL_S - (time.monotonic() - last_tick_wall_s))
-            self._serve_ports(0.0 if self._answered else wait_s)
-            if self._answered or time.monotonic() - last_tick_wall_s >= IDLE_TICK_WALL_S:
+            self._serve_ports(0.0 if self._answered else LOCKSTEP_POLL_WALL_S)
+            if self._answered or (clock.host_is_waiting() and not self._host_bytes_pending()):
                 self._answered = False
                 clock.advance(self.period_s)
                 self._tick(clock())
-                last_tick_wall_s = time.monotonic()
+                if self.after_tick is not None:
+                    self.after_tick(clock())
+                clock.clear_waits()  # after the step's writes: a later empty read saw them
 
-    def _serve_ports(self, wait_s: float) -> None:
-        """Answer what the host wrote, waiting at most wait_s [s, wall] for it."""
+    def _ports(self) -> list[int]:
         fds = [self._opencr_fd, self._sensor_fd] + ([self._laser_fd] if self.laser else [])
         if self.windsonic:
             fds.append(self._windsonic_fd)
-        readable, _, _ = select.select(fds, [], [], wait_s)
+        return fds
+
+    def _host_bytes_pending(self) -> bool:
+        """Has the host written something not read here yet (a request to answer first)?"""
+        readable, _, _ = select.select(self._ports(), [], [], 0.0)
+        return bool(readable)
+
+    def _serve_ports(self, wait_s: float) -> None:
+        """Answer what the host wrote, waiting at most wait_s [s, wall] for it."""
+        readable, _, _ = select.select(self._ports(), [], [], wait_s)
+        received = b""
         if self._opencr_fd in readable:
-            self._answer(self._read(self._opencr_fd))
+            received = self._read(self._opencr_fd)
+            self._answer(received)
         for fd in readable:
             if fd != self._opencr_fd:
-                self._read(fd)  # the host sends the board, laser, WindSonic nothing needed
+                received += self._read(fd)  # the host sends the board etc. nothing needed
+        if received and isinstance(self.clock, SimulatedClock):
+            self.clock.clear_waits()  # after the answers: a later empty read saw them
 
     def start_thread(self) -> tuple[threading.Thread, threading.Event]:
         """Serve in a daemon thread; returns it and the event that stops it."""

@@ -27,7 +27,7 @@ import time
 from collections.abc import Callable
 from typing import Generic, TypeVar
 
-from osl_lite.hw.transport import BytePort
+from osl_lite.hw.transport import BytePort, read_came_empty
 
 Value = TypeVar("Value")
 
@@ -78,7 +78,10 @@ class LatestValueLink(Generic[Value]):
         while not done():
             if self.clock() >= deadline_s:
                 return False
-            self._feed(self.port.read(max(1, self.port.in_waiting)))
+            data = self.port.read(max(1, self.port.in_waiting))
+            if not data:
+                read_came_empty(self.clock)
+            self._feed(data)
         return True
 
     def take(self) -> Value | None:

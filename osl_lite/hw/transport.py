@@ -24,6 +24,16 @@ OPENCR_BAUD = 1_000_000  # [bit/s] the node's setting; ignored over USB CDC
 READ_TIMEOUT_S = 0.002  # [s] one read() waits at most this long for the first byte
 
 
+def read_came_empty(clock: Callable[[], float]) -> None:
+    """Say that a read waited its whole timeout and got no byte: the host is waiting on a
+    device. The emulator's SimulatedClock moves on only then when nothing was answered
+    (osl_lite/emulator/clock.py); a wall clock (time.monotonic) has no such method, and
+    this does nothing."""
+    waited = getattr(clock, "host_waited", None)
+    if waited is not None:
+        waited()
+
+
 class BytePort(Protocol):
     """What the link code needs from a port (pyserial's Serial has all of it)."""
 

@@ -16,7 +16,7 @@ from collections.abc import Callable
 
 from osl_lite.hw.opencr import dynamixel as dxl
 from osl_lite.hw.opencr.dynamixel import Packet, PacketDecoder
-from osl_lite.hw.transport import BytePort
+from osl_lite.hw.transport import BytePort, read_came_empty
 
 
 class DxlTimeout(TimeoutError):
@@ -53,11 +53,17 @@ class DxlMaster:
             self.port.write(packet)
             deadline = self.clock() + self.reply_timeout_s
             while True:
+                # the time before the read: a reply that came while it waited is taken,
+                # even when the clock passed the deadline meanwhile (simulated time moves
+                # on as soon as the emulated OpenCR has answered a velocity write)
+                began_s = self.clock()
                 data = self.port.read(max(1, self.port.in_waiting))
+                if not data:
+                    read_came_empty(self.clock)
                 for reply in self.decoder.feed(data):
                     if reply.is_status and reply.id == dxl_id:
                         return reply
-                if self.clock() >= deadline:
+                if began_s >= deadline:
                     break
             self.timeouts += 1
         raise DxlTimeout(
