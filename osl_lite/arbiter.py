@@ -1,4 +1,4 @@
-"""The behaviour table, the per-method tables, and `select()`.
+"""The behaviour table and `select()`.
 
 Priority is the order of one literal table (BEHAVIOURS), highest first, as a PX4 failsafe
 or Betaflight mode table. A row is (permanent id, name, priority, guard, act, why):
@@ -8,32 +8,27 @@ or Betaflight mode table. A row is (permanent id, name, priority, guard, act, wh
 - `guard(flags)` reads only the frozen Flags record: pure, no I/O, no clock.
 - `act(percept, plan, motion)` is a behaviour of `osl_lite.behaviours`, returning an intent.
 
-A method is a named subset of the rows (METHOD_TABLES, by id). `select(flags, method)`
-returns the first row of the method's table, in priority order, whose guard holds; it
-knows no behaviour by name. Each method's table ends in an always-true default, so
-exactly one row is always chosen.
-
-Adding a method (a moth or Bayesian planner, say) is two edits: new behaviour rows with
-fresh ids, at their priority, and one new Method row naming the ids it uses. The checks
-below run at import and refuse a table that breaks any of these rules.
+A method (osl_lite/methods.py, above this module) names a subset of the rows by id.
+`select(rows, flags)` returns the first of a method's rows, in priority order, whose guard
+holds; it knows no behaviour by name. `check_tables` refuses rows and method tables that
+break the rules (unique ids and names, strictly decreasing priorities, each method's
+table ending in an always-true default that hides no row); methods.py runs it at import.
+This module knows no planner, no model and no method by name.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import itertools
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Protocol
 
 from osl_lite import behaviours
 from osl_lite.behaviours import Intent
-from osl_lite.config import ControllerConfig, Motion
+from osl_lite.config import Motion
 from osl_lite.perception.percept import Flags, Percept, Plan
-from osl_lite.planners.bayes import BayesPlanner, map_guided
-from osl_lite.planners.moth import MothPlanner
-from osl_lite.policy.planner import PolicyPlannerFactory
 
 Guard = Callable[[Flags], bool]
 Act = Callable[[Percept, Plan, Motion], Intent]
@@ -51,38 +46,18 @@ class Behaviour:
     why: str
 
 
-@dataclass(frozen=True, slots=True)
-class Method:
-    """A navigation method: the behaviour ids it may use (order does not matter), the
-    planner whose Plan adds facts and the geometry its rows read (None: Perception's facts
-    alone, NO_PLAN), and whether Perception adds the expert senses (bouts, the air's
-    velocity, the collision guard) its planner reads. A planner is built as
-    `planner(config)` and has `reset()` and `update(percept) -> Plan`."""
+class MethodTable(Protocol):
+    """What the checks read of a method (osl_lite/methods.py's Method): its name and ids."""
 
-    name: str
-    behaviour_ids: tuple[int, ...]
-    why: str
-    planner: Callable[[ControllerConfig], Planner] | None = None
-    expert_senses: bool = False
+    @property
+    def name(self) -> str: ...
 
-
-class Planner(Protocol):
-    def reset(self) -> None: ...
-
-    def update(self, percept: Percept) -> Plan: ...
+    @property
+    def behaviour_ids(self) -> tuple[int, ...]: ...
 
 
 class BehaviourTableError(Exception):
     """The behaviour or method tables break a rule; raised at import."""
-
-
-class UnknownMethod(ValueError):
-    """A method name that no table defines; the message lists the valid ones."""
-
-    def __init__(self, name: str, valid: Iterable[str]) -> None:
-        self.name = name
-        self.valid = tuple(valid)
-        super().__init__(f"unknown method {name!r}: valid are {', '.join(self.valid)}")
 
 
 def at_source(flags: Flags) -> bool:
@@ -164,45 +139,6 @@ BEHAVIOURS: tuple[Behaviour, ...] = (
 # Ids of rows that once existed and were removed: never to be reused.
 RETIRED_IDS: tuple[int, ...] = ()
 
-METHOD_TABLES: tuple[Method, ...] = (
-    Method("fusion", (1, 2, 3, 4, 5), "001 figure 2: vision and olfaction fusion"),
-    Method("olfaction", (1, 2, 4, 5), "001 section 4.3, figure 7: olfaction-only"),
-    Method("vision", (1, 2, 3, 5), "001 section 4.3, figure 7: vision-only"),
-    Method(
-        "moth",
-        (1, 11, 6, 8, 9, 10),
-        "000 expert: moth-inspired, Farrell/Li (ref 1.1, 8)",
-        MothPlanner,
-        expert_senses=True,
-    ),
-    Method(
-        "bayes",
-        (1, 11, 7, 10),
-        "000 expert: Bayesian map, Pang & Farrell (ref 2)",
-        BayesPlanner,
-        expert_senses=True,
-    ),
-    Method(
-        "fusion-bayes",
-        (1, 11, 13, 3, 4, 7, 10),
-        "beyond the papers: 001's fusion, with 000's Bayesian map once the odour is lost "
-        "(docs/fusion-bayes.md)",
-        map_guided,
-        expert_senses=True,
-    ),
-    *(
-        Method(
-            f"{network}-{expert}",
-            (1, 11, 12),
-            f"000 {network.upper()} trained on the {expert} expert (models_onnx/)",
-            PolicyPlannerFactory(f"{network}-{expert}"),
-            expert_senses=True,
-        )
-        for expert in ("moth", "bayes")
-        for network in ("fnn", "lstm")
-    ),
-)
-
 
 def all_flag_combinations() -> tuple[Flags, ...]:
     """Every Flags record there is (2^fields of them)."""
@@ -214,7 +150,9 @@ def all_flag_combinations() -> tuple[Flags, ...]:
 
 
 def check_tables(
-    rows: tuple[Behaviour, ...], methods: tuple[Method, ...], retired_ids: tuple[int, ...]
+    rows: tuple[Behaviour, ...],
+    methods: tuple[MethodTable, ...],
+    retired_ids: tuple[int, ...],
 ) -> None:
     """Raise BehaviourTableError unless the tables follow the rules in the docstring."""
     ids = [row.id for row in rows]
@@ -257,55 +195,18 @@ def check_tables(
                 )
 
 
-def rows_of(rows: tuple[Behaviour, ...], method: Method) -> tuple[Behaviour, ...]:
+def rows_of(rows: tuple[Behaviour, ...], method: MethodTable) -> tuple[Behaviour, ...]:
     """The method's rows, in the table's priority order."""
     wanted = set(method.behaviour_ids)
     return tuple(row for row in rows if row.id in wanted)
 
 
-check_tables(BEHAVIOURS, METHOD_TABLES, RETIRED_IDS)
-
-METHODS: Mapping[str, tuple[Behaviour, ...]] = MappingProxyType(
-    {method.name: rows_of(BEHAVIOURS, method) for method in METHOD_TABLES}
-)
-
 BEHAVIOURS_BY_ID: Mapping[int, Behaviour] = MappingProxyType({row.id: row for row in BEHAVIOURS})
 
 
-def method_rows(method: str) -> tuple[Behaviour, ...]:
-    """The rows a method may use, highest priority first; UnknownMethod if none."""
-    try:
-        return METHODS[method]
-    except KeyError:
-        raise UnknownMethod(method, METHODS) from None
-
-
-def first_match(rows: tuple[Behaviour, ...], flags: Flags) -> Behaviour:
-    """The first row whose guard holds."""
+def select(rows: tuple[Behaviour, ...], flags: Flags) -> Behaviour:
+    """The first of a method's rows (highest priority first) whose guard holds."""
     for row in rows:
         if row.guard(flags):
             return row
     raise AssertionError("unreachable: every method table ends in an always-true default")
-
-
-def select(flags: Flags, method: str) -> Behaviour:
-    """The behaviour `method` runs on these flags."""
-    return first_match(method_rows(method), flags)
-
-
-def method_of(method: str) -> Method:
-    """The Method row of a name; UnknownMethod if none."""
-    method_rows(method)  # UnknownMethod first
-    return next(m for m in METHOD_TABLES if m.name == method)
-
-
-def method_planner(method: str) -> Callable[[ControllerConfig], Planner] | None:
-    """The planner factory of a method (None for the table-only fusion methods)."""
-    return method_of(method).planner
-
-
-def describe_method(method: str) -> str:
-    """One line: the method's rows in priority order and where it comes from."""
-    rows = method_rows(method)
-    why = method_of(method).why
-    return f"{' > '.join(row.name for row in rows)}  ({why})"

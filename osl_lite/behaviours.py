@@ -169,7 +169,7 @@ def go_to_estimate(percept: Percept, plan: Plan, motion: Motion) -> HeadingInten
 
 
 def imitate(percept: Percept, plan: Plan, motion: Motion) -> HeadingIntent:
-    """A learned policy of 000 (policy/planner.py): head for psi_c = atan2(C_y, C_x) as the
+    """A learned policy of 000 (planners/learned.py): head for psi_c = atan2(C_y, C_x) as the
     000 rows it imitates do (their speed, on the spot first when the error is large)."""
     command = plan.policy_command_xy_mps
     if command is None or command == (0.0, 0.0):

@@ -389,7 +389,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--random-arenas",
         type=_bounded_int(0, 1000),
         default=0,
-        help="and N drawn arenas trace-train-rNN (ours: osl_lite/policy/train_arenas.py), "
+        help="and N drawn arenas trace-train-rNN (ours: osl_lite/training/train_arenas.py), "
         "from the first on",
     )
     p.add_argument(
@@ -404,7 +404,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--driver",
         choices=("fnn-moth", "lstm-moth", "fnn-bayes", "lstm-bayes"),
         help="DAgger: this learned method drives and the expert labels its states in shadow "
-        "(policy/dagger.py); the network of the same expert",
+        "(training/dagger.py); the network of the same expert",
     )
     _add_trials_options(p, required=False)
 
@@ -497,7 +497,7 @@ def _check_start(start: int, scenario) -> None:
 
 
 def _check_method(method: str) -> None:
-    from osl_lite.arbiter import METHODS
+    from osl_lite.methods import METHODS
 
     if method not in METHODS:
         raise UsageError(f"unknown method '{method}': valid are {', '.join(METHODS)}")
@@ -731,7 +731,7 @@ def cmd_scenarios(_: argparse.Namespace) -> int:
 
 
 def cmd_methods(_: argparse.Namespace) -> int:
-    from osl_lite.arbiter import METHODS, describe_method
+    from osl_lite.methods import METHODS, describe_method
 
     for name in METHODS:
         print(f"{name}: {describe_method(name)}")
@@ -962,7 +962,7 @@ def cmd_stop_motors(args: argparse.Namespace) -> int:
 
 def cmd_demos(args: argparse.Namespace) -> int:
     from osl_lite.outputs import check_writable_file
-    from osl_lite.policy.demos import record, train_scenarios
+    from osl_lite.training.demos import record, train_scenarios
 
     check_writable_file(args.out, "--out")
     scenarios = train_scenarios(

@@ -13,10 +13,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from osl_lite.arbiter import first_match, method_of, method_rows
+from osl_lite.arbiter import select
 from osl_lite.config import ControllerConfig
 from osl_lite.heading import resolve
 from osl_lite.limits import apply_firmware_limits
+from osl_lite.methods import method_of, method_rows
 from osl_lite.perception.percept import NO_PLAN, Flags, Percept, Perception, Plan, flags_of
 from osl_lite.types import Command, SensorFrame
 
@@ -57,7 +58,7 @@ class Controller:
         percept = self._perception.update(frame)
         plan = NO_PLAN if self._planner is None else self._planner.update(percept)
         flags = flags_of(percept, plan)
-        row = first_match(self._rows, flags)
+        row = select(self._rows, flags)
         intent = row.act(percept, plan, self._motion)
         command = apply_firmware_limits(resolve(intent, percept.pose, self._motion), self._limits)
         return Decision(command, row.id, row.name, percept, plan, flags)

@@ -34,10 +34,11 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from osl_lite import behaviours
-from osl_lite.arbiter import BEHAVIOURS, METHOD_TABLES
+from osl_lite.arbiter import BEHAVIOURS
 from osl_lite.config import ControllerConfig, Motion
 from osl_lite.controller import Controller
 from osl_lite.loop import SimBackend, run_loop
+from osl_lite.methods import METHOD_TABLES
 from osl_lite.params import ConfigError, override
 from osl_lite.sim.env import OUTCOMES, OslEnv
 from osl_lite.sim.scenarios import Scenario, get_scenario
@@ -135,7 +136,7 @@ def run_trial(
 ) -> tuple[TrialResult, Any]:
     """One search; returns its result and the loop report. `log_factory(path)` makes the
     step log (anything with write(decision, step_us) and close(): the StepLog CSV, or the
-    demonstration recorder of policy/demos.py)."""
+    demonstration recorder of training/demos.py)."""
     env = OslEnv(scenario)
     backend = SimBackend(env, seed=seed, start_index=start_index)
     controller = Controller(config, method)

@@ -20,7 +20,7 @@ from pathlib import Path
 import ray
 
 from osl_lite.cluster import RayExecutor
-from osl_lite.policy import demos
+from osl_lite.training import demos
 from osl_lite.trials import controller_config_for, resolve_scenario, run_trials
 
 

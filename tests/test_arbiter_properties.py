@@ -18,22 +18,12 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from osl_lite.arbiter import (
-    BEHAVIOURS,
-    METHOD_TABLES,
-    METHODS,
-    Behaviour,
-    Guard,
-    UnknownMethod,
-    all_flag_combinations,
-    first_match,
-    method_rows,
-    select,
-)
+from osl_lite.arbiter import BEHAVIOURS, Behaviour, Guard, all_flag_combinations, select
 from osl_lite.config import ControllerConfig, Declare, Motion, RobotLimits
 from osl_lite.controller import Controller
 from osl_lite.heading import resolve
 from osl_lite.limits import apply_firmware_limits
+from osl_lite.methods import METHOD_TABLES, METHODS, UnknownMethod, method_rows
 from osl_lite.perception.lidar import Beams
 from osl_lite.perception.percept import NO_PLAN, Flags, Percept, Plan, flags_of
 from osl_lite.types import Command, LaserScan, PlumeBox, Pose, SensorFrame, VisionSample, WindSample
@@ -42,6 +32,11 @@ ALL_FLAGS = all_flag_combinations()
 FLAG_NAMES = tuple(field.name for field in dataclasses.fields(Flags))
 METHOD_NAMES = tuple(METHODS)
 LIMITS = RobotLimits()
+
+
+def choose(flags: Flags, method: str) -> Behaviour:
+    """The row `method` runs on these flags: the arbiter's select over the method's rows."""
+    return select(method_rows(method), flags)
 
 
 def with_flag(flags: Flags, name: str, value: bool) -> Flags:
@@ -137,7 +132,7 @@ def test_exactly_the_diagrams_behaviour_is_chosen_for_every_flag_combination():
     for method in METHOD_NAMES:
         allowed = next(m.behaviour_ids for m in METHOD_TABLES if m.name == method)
         for flags in ALL_FLAGS:
-            chosen = select(flags, method)
+            chosen = choose(flags, method)
             # exactly one: the chosen row is the first of the method's rows that is true
             first_true = [row for row in METHODS[method] if row.guard(flags)][:1]
             if (
@@ -156,20 +151,20 @@ def test_the_safety_row_preempts_every_navigation_row(method):
     for flags in ALL_FLAGS:
         near = flags.path_blocked if expert else flags.obstacle_near
         if near and not flags.at_source:
-            assert select(flags, method).name == guard_row
+            assert choose(flags, method).name == guard_row
         if method in BEYOND_METHODS and flags.obstacle_close and not flags.at_source:
-            assert select(flags, method).name in ("clear-path", "avoid-close")
+            assert choose(flags, method).name in ("clear-path", "avoid-close")
 
 
 def test_declare_preempts_everything_and_each_method_has_its_default():
     for method in METHOD_NAMES:
         for flags in ALL_FLAGS:
             if flags.at_source:
-                assert select(flags, method).name == "declare"
+                assert choose(flags, method).name == "declare"
     for method in FUSION_METHODS:
-        assert select(Flags(), method).name == "crosswind"
+        assert choose(Flags(), method).name == "crosswind"
     for method in EXPERT_METHODS:
-        assert select(Flags(), method).name == "find-plume"
+        assert choose(Flags(), method).name == "find-plume"
 
 
 def test_the_experts_ignore_the_fusion_flags_and_vice_versa():
@@ -178,23 +173,23 @@ def test_the_experts_ignore_the_fusion_flags_and_vice_versa():
         path_blocked=True, plume_contact=True, plume_lost=True, source_estimated=True
     )
     for method in EXPERT_METHODS:
-        assert select(fusion_flags, method).name == "find-plume"
+        assert choose(fusion_flags, method).name == "find-plume"
     for method in FUSION_METHODS:
-        assert select(expert_flags, method).name == "crosswind"
-    assert select(expert_flags, "moth").name == "clear-path"
-    assert select(dataclasses.replace(expert_flags, path_blocked=False), "moth").name == "track-in"
-    assert select(Flags(plume_lost=True, plume_reacquire=True), "moth").name == "track-out"
+        assert choose(expert_flags, method).name == "crosswind"
+    assert choose(expert_flags, "moth").name == "clear-path"
+    assert choose(dataclasses.replace(expert_flags, path_blocked=False), "moth").name == "track-in"
+    assert choose(Flags(plume_lost=True, plume_reacquire=True), "moth").name == "track-out"
 
 
 def test_methods_ignore_the_sense_they_lack():
-    assert select(Flags(plume_visible=True), "olfaction").name == "crosswind"
-    assert select(Flags(odour_detected=True), "vision").name == "crosswind"
-    assert select(Flags(plume_visible=True, odour_detected=True), "fusion").name == "vision"
+    assert choose(Flags(plume_visible=True), "olfaction").name == "crosswind"
+    assert choose(Flags(odour_detected=True), "vision").name == "crosswind"
+    assert choose(Flags(plume_visible=True, odour_detected=True), "fusion").name == "vision"
 
 
 def test_unknown_method_lists_the_valid_ones():
     with pytest.raises(UnknownMethod) as error:
-        select(Flags(), "infotaxis")
+        choose(Flags(), "infotaxis")
     assert all(name in str(error.value) for name in METHOD_NAMES)
     with pytest.raises(UnknownMethod):
         Controller(ControllerConfig(), "Fusion")
@@ -223,7 +218,7 @@ def test_only_a_methods_default_reads_no_flag_and_every_row_is_reachable():
     for method in METHOD_NAMES:
         rows = method_rows(method)
         assert [row for row in rows if not READS[row.id]] == [rows[-1]], method
-        chosen = {select(flags, method).id for flags in ALL_FLAGS}
+        chosen = {choose(flags, method).id for flags in ALL_FLAGS}
         assert chosen == {row.id for row in rows}, method
 
 
@@ -237,7 +232,7 @@ def raisable_above(flags: Flags, method: str) -> list[str]:
     """The flags, False in `flags`, that some row of `method` reads and that only rows of
     higher priority than the chosen one read."""
     rows = method_rows(method)
-    position = rows.index(select(flags, method))
+    position = rows.index(choose(flags, method))
     return [
         name
         for name in FLAG_NAMES
@@ -259,8 +254,8 @@ def test_raising_a_flag_only_higher_rows_read_never_selects_a_lower_row(flags, m
     assume(candidates)
     name = data.draw(st.sampled_from(candidates), label="raised flag")
     rows = method_rows(method)
-    before = select(flags, method)
-    after = select(with_flag(flags, name, True), method)
+    before = choose(flags, method)
+    after = choose(with_flag(flags, name, True), method)
     assert rows.index(after) <= rows.index(before)
     # and if the choice moves, it moves to a row that reads the raised flag
     assert after is before or after in readers(method, name)
@@ -273,11 +268,11 @@ def test_flags_no_row_of_the_method_reads_never_change_its_choice(flags, method,
     new_values = data.draw(
         st.fixed_dictionaries({name: st.booleans() for name in unread}), label="unread flags"
     )
-    assert select(dataclasses.replace(flags, **new_values), method) is select(flags, method)
+    assert choose(dataclasses.replace(flags, **new_values), method) is choose(flags, method)
 
 
 # The choice each method makes on each flag combination, taken once at import.
-CHOICES = {method: {flags: select(flags, method) for flags in ALL_FLAGS} for method in METHODS}
+CHOICES = {method: {flags: choose(flags, method) for flags in ALL_FLAGS} for method in METHODS}
 
 
 @given(calls=st.lists(st.tuples(flags_st, method_names), min_size=1, max_size=40))
@@ -287,9 +282,9 @@ def test_the_choice_depends_on_the_flags_alone(calls):
     and the method's rows through first_match give the same row."""
     for flags, method in calls:
         copy = Flags(**{name: getattr(flags, name) for name in FLAG_NAMES})
-        chosen = select(copy, method)
+        chosen = choose(copy, method)
         assert chosen is CHOICES[method][flags]
-        assert first_match(method_rows(method), flags) is chosen
+        assert select(method_rows(method), flags) is chosen
 
 
 # --- random percepts --------------------------------------------------------------------
@@ -365,7 +360,7 @@ def within_limits(command: Command) -> bool:
 @given(percept=percepts, plan=plans, motion=motions, method=method_names)
 def test_random_percepts_choose_one_behaviour_and_a_limited_command(percept, plan, motion, method):
     flags = flags_of(percept, plan)
-    chosen = select(flags, method)
+    chosen = choose(flags, method)
     assert chosen is CHOICES[method][flags]
     assert chosen in METHODS[method]
     command = apply_firmware_limits(
@@ -373,7 +368,7 @@ def test_random_percepts_choose_one_behaviour_and_a_limited_command(percept, pla
     )
     assert within_limits(command)
     # deterministic: the same percept gives the same row and the same command
-    again = select(flags_of(percept, plan), method)
+    again = choose(flags_of(percept, plan), method)
     assert again is chosen
     assert (
         apply_firmware_limits(
@@ -447,7 +442,7 @@ def test_controller_step_is_limited_in_table_and_deterministic(frames, method, m
         assert decision.behaviour_id in allowed
         # the controller's choice is the table's on the step's flags, nothing else
         assert decision.flags == flags_of(decision.percept, decision.plan)
-        assert decision.behaviour_id == select(decision.flags, method).id
+        assert decision.behaviour_id == choose(decision.flags, method).id
         assert decision.behaviour_name == expected_behaviour(decision.flags, method)
         assert within_limits(decision.command)
         if decision.behaviour_name == "declare":

@@ -10,16 +10,13 @@ from osl_lite import behaviours
 from osl_lite.arbiter import (
     BEHAVIOURS,
     BEHAVIOURS_BY_ID,
-    METHOD_TABLES,
-    METHODS,
     RETIRED_IDS,
     Behaviour,
     BehaviourTableError,
-    Method,
     always,
     check_tables,
-    describe_method,
 )
+from osl_lite.methods import METHOD_TABLES, METHODS, Method, describe_method
 
 
 def replace_row(index: int, **changes) -> tuple[Behaviour, ...]:

@@ -16,9 +16,10 @@ from pathlib import Path
 import pytest
 from percepts import quiet_percept
 
-from osl_lite.arbiter import METHOD_TABLES, first_match, method_rows
+from osl_lite.arbiter import select
 from osl_lite.controller import Controller, Decision
 from osl_lite.loop import SimBackend, run_loop
+from osl_lite.methods import METHOD_TABLES, method_rows
 from osl_lite.perception.percept import NO_PLAN, Flags, Percept, Plan, flags_of
 from osl_lite.sim.env import OslEnv
 from osl_lite.sim.scenarios import get_scenario
@@ -115,7 +116,7 @@ def test_every_logged_decision_is_replayed_from_its_row(tmp_path, scenario_id, m
     seen = set()
     for row in rows:
         flags = Flags(**{name: row[name] == "1" for name in FLAG_NAMES})
-        assert first_match(rows_of_method, flags).name == row["behaviour"], row["t"]
+        assert select(rows_of_method, flags).name == row["behaviour"], row["t"]
         seen.add(row["behaviour"])
     assert len(seen) >= 2, seen  # the run went past its first behaviour
 

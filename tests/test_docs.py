@@ -10,9 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from osl_lite.arbiter import BEHAVIOURS, METHOD_TABLES, METHODS
+from osl_lite.arbiter import BEHAVIOURS
 from osl_lite.cli import build_parser
 from osl_lite.experiments import FUSION_TABLE3
+from osl_lite.methods import METHOD_TABLES, METHODS
 
 ROOT = Path(__file__).resolve().parent.parent
 _spec = importlib.util.spec_from_file_location("check_docs", ROOT / "tools" / "check_docs.py")

@@ -6,8 +6,8 @@ import statistics
 
 import pytest
 
-from osl_lite.arbiter import METHODS
 from osl_lite.experiments import EXPERIMENTS, side_by_side
+from osl_lite.methods import METHODS
 from osl_lite.sim.scenarios import SCENARIOS, get_scenario
 from osl_lite.trials import TrialResult, summarise
 

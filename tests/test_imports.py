@@ -1,4 +1,6 @@
-"""Which package may import which: the one-way data flow and the device rooms, as data.
+"""Which package may import which: the one-way data flow, the layers of a method (the
+arbiter, the planners, methods.py above both), training kept off the run path, and the
+device rooms, as data; and no circle of imports between packages.
 
 Every module of osl_lite/ is parsed with `ast` (nothing is imported or run), and every
 import in it counts: at module level, inside a function, under `if TYPE_CHECKING`,
@@ -25,6 +27,40 @@ FORBIDDEN: tuple[tuple[str, str, str], ...] = (
     ("osl_lite.planners", "osl_lite.sim", "a planner reads only the Percept"),
     ("osl_lite.hw", "osl_lite.sim", "the robot code never runs the simulator"),
     ("osl_lite.hw", "osl_lite.emulator", "the emulator drives hw's devices, not the reverse"),
+    # the methods are wired above the arbiter and the planners (osl_lite/methods.py)
+    ("osl_lite.arbiter", "osl_lite.methods", "the arbiter holds the rows and select() only"),
+    ("osl_lite.arbiter", "osl_lite.planners", "the arbiter knows no planner"),
+    ("osl_lite.arbiter", "osl_lite.policy", "the arbiter knows no model"),
+    ("osl_lite.arbiter", "osl_lite.controller", "the controller runs the arbiter's select()"),
+    ("osl_lite.planners", "osl_lite.methods", "methods.py wires the planners, not the reverse"),
+    ("osl_lite.planners", "osl_lite.arbiter", "a planner publishes a Plan; rows read it"),
+    ("osl_lite.planners", "osl_lite.controller", "the controller runs the planner"),
+    (
+        "osl_lite.policy",
+        "osl_lite.planners",
+        "the learned planner (planners/learned.py) uses policy/",
+    ),
+    ("osl_lite.policy", "osl_lite.methods", "methods.py wires the learned planner"),
+    ("osl_lite.policy", "osl_lite.arbiter", "S, M and the model know no behaviour row"),
+    ("osl_lite.perception", "osl_lite.planners", "a planner reads the Percept, not the reverse"),
+    ("osl_lite.perception", "osl_lite.methods", "perception senses for any method"),
+    ("osl_lite.perception", "osl_lite.arbiter", "perception's facts are read by the rows"),
+    ("osl_lite.perception", "osl_lite.policy", "perception knows no model"),
+    # training-only code stays off the robot's run path
+    *(
+        (runtime, "osl_lite.training", "training-only code is never on the robot's run path")
+        for runtime in (
+            "osl_lite.arbiter",
+            "osl_lite.behaviours",
+            "osl_lite.controller",
+            "osl_lite.hw",
+            "osl_lite.loop",
+            "osl_lite.methods",
+            "osl_lite.perception",
+            "osl_lite.planners",
+            "osl_lite.policy",
+        )
+    ),
 )
 
 # (module, the only modules allowed to import it, why)
@@ -113,12 +149,63 @@ def violations(arrows=ARROWS) -> list[str]:
     return sorted(found.values())
 
 
+def unit_of(module: str) -> str | None:
+    """The package or top-level module of osl_lite a module belongs to: osl_lite.hw.safety
+    -> osl_lite.hw, osl_lite.arbiter -> osl_lite.arbiter (None outside osl_lite)."""
+    parts = module.split(".")
+    return ".".join(parts[:2]) if parts[0] == "osl_lite" and len(parts) > 1 else None
+
+
+def circles(arrows=ARROWS) -> list[str]:
+    """Every circle of imports between osl_lite's packages and top-level modules, one
+    line each ("a -> b -> a"); a package importing itself is no circle."""
+    units = {unit_of(module_name(path)) for path in MODULES} - {None}
+    graph: dict[str, set[str]] = {}
+    for importer, _path, target, _line in arrows:
+        source, sink = unit_of(importer), unit_of(target)
+        if source and sink in units and sink != source:
+            graph.setdefault(source, set()).add(sink)
+    found: list[str] = []
+    state: dict[str, str] = {}  # "open" while on the path, "done" after
+    path: list[str] = []
+
+    def visit(unit: str) -> None:
+        state[unit] = "open"
+        path.append(unit)
+        for after in sorted(graph.get(unit, ())):
+            if state.get(after) == "open":
+                found.append(" -> ".join(path[path.index(after) :] + [after]))
+            elif after not in state:
+                visit(after)
+        path.pop()
+        state[unit] = "done"
+
+    for unit in sorted(graph):
+        if unit not in state:
+            visit(unit)
+    return found
+
+
 def test_every_module_is_parsed():
     names = {module_name(path) for path in MODULES}
     # the packages the rules name exist, so a rule cannot pass by matching nothing
-    for package in ("osl_lite.perception", "osl_lite.planners", "osl_lite.hw", "osl_lite.sim"):
-        assert package in names
+    for package in {rule[0] for rule in FORBIDDEN} | {rule[1] for rule in FORBIDDEN}:
+        assert package in names, package
     assert "osl_lite.hw.transport" in names
+
+
+def test_no_circle_between_packages():
+    assert circles() == []
+
+
+def test_a_circle_is_caught():
+    """The checker itself: two packages that import each other are a circle."""
+    path = PACKAGE / "policy" / "runtime.py"
+    arrows = [
+        ("osl_lite.policy.runtime", path, "osl_lite.planners.learned", 1),
+        ("osl_lite.planners.learned", path, "osl_lite.policy.runtime", 1),
+    ]
+    assert circles(arrows) == ["osl_lite.planners -> osl_lite.policy -> osl_lite.planners"]
 
 
 def test_no_forbidden_arrow():
@@ -151,6 +238,12 @@ def test_pyserial_and_onnx_are_imported_where_the_rules_allow():
             "osl_lite.hw.robot_run",
             "import serial.tools.list_ports",
             "only ['osl_lite.hw.transport']",
+        ),
+        ("osl_lite.arbiter", "from osl_lite import methods", "osl_lite.arbiter never imports"),
+        (
+            "osl_lite.controller",
+            "from osl_lite.training.demos import record",
+            "osl_lite.controller never imports osl_lite.training",
         ),
     ],
 )

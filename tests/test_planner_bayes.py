@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 from percepts import quiet_percept
 
-from osl_lite.arbiter import first_match, method_rows
+from osl_lite.arbiter import select
 from osl_lite.config import Bayes, ControllerConfig
+from osl_lite.methods import method_rows
 from osl_lite.perception.percept import Plan, flags_of
 from osl_lite.planners.bayes import BayesPlanner
 from osl_lite.planners.source_grid import FixedSourceGrid, FloatSourceGrid
@@ -95,7 +96,7 @@ def test_source_estimated_after_hits_and_the_waypoint_is_the_argmax():
     assert gy > POSE.y_m and abs(gx - POSE.x_m) <= 0.25
     # the sweep is still published; the table prefers the estimate
     assert p.sweep_heading_rad is not None
-    assert first_match(method_rows("bayes"), flags_of(quiet_percept(), p)).name == "go-to-estimate"
+    assert select(method_rows("bayes"), flags_of(quiet_percept(), p)).name == "go-to-estimate"
 
 
 def test_the_float_reference_grid_chooses_the_same_waypoint():

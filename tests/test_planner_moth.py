@@ -13,8 +13,9 @@ import math
 import pytest
 from percepts import quiet_percept
 
-from osl_lite.arbiter import first_match, method_rows
+from osl_lite.arbiter import select
 from osl_lite.config import ControllerConfig, Moth
+from osl_lite.methods import method_rows
 from osl_lite.perception.percept import Plan, flags_of
 from osl_lite.planners.moth import MothPlanner, bowtie_waypoints, cast_waypoints
 from osl_lite.planners.search_area import clip_to_area
@@ -70,7 +71,7 @@ MOTH_ROWS = method_rows("moth")
 
 
 def chosen(p: Plan) -> str:
-    return first_match(MOTH_ROWS, flags_of(quiet_percept(), p)).name
+    return select(MOTH_ROWS, flags_of(quiet_percept(), p)).name
 
 
 def test_find_plume_before_any_detection():
@@ -249,6 +250,6 @@ def test_the_table_not_the_planner_orders_contact_lost_and_reacquire():
     p = line.step(hit=True)  # contact again, the cast's legs still there
     assert p.plume_contact and p.plume_lost
     flags = flags_of(quiet_percept(), p)
-    assert first_match(MOTH_ROWS, flags).name == "track-in"
+    assert select(MOTH_ROWS, flags).name == "track-in"
     cast_first = tuple(sorted(MOTH_ROWS, key=lambda row: row.name != "track-out"))
-    assert first_match(cast_first, flags).name == "track-out"
+    assert select(cast_first, flags).name == "track-out"

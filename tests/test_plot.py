@@ -96,7 +96,8 @@ def test_trajectory_figure_shows_fans_boxes_plume_and_the_ending(scenario):
 
 
 def test_behaviours_differ_in_colour_and_line_style_within_each_method():
-    from osl_lite.arbiter import BEHAVIOURS, METHOD_TABLES
+    from osl_lite.arbiter import BEHAVIOURS
+    from osl_lite.methods import METHOD_TABLES
 
     names = {b.id: b.name for b in BEHAVIOURS}
     assert set(plot.BEHAVIOUR_STYLES) == set(names.values())

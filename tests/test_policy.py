@@ -9,21 +9,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from osl_lite.arbiter import method_rows
 from osl_lite.config import ControllerConfig
 from osl_lite.controller import Controller
 from osl_lite.loop import SimBackend, run_loop
+from osl_lite.methods import method_rows
 from osl_lite.perception.percept import Percept
-from osl_lite.policy import demos
+from osl_lite.planners.learned import PolicyPlanner
 from osl_lite.policy.contract import ContractError
 from osl_lite.policy.memory import MEMORY_NAMES
-from osl_lite.policy.numpy_forward import NumpyPolicy
-from osl_lite.policy.planner import PolicyPlanner
 from osl_lite.policy.runtime import PolicyModel, models_dir
 from osl_lite.policy.state import STATE_NAMES, StateFunction
 from osl_lite.policy.window import StateWindow, trial_windows
 from osl_lite.sim.env import OslEnv
 from osl_lite.sim.scenarios import get_scenario
+from osl_lite.training import demos
+from osl_lite.training.numpy_forward import NumpyPolicy
 from osl_lite.trials import controller_config_for
 from osl_lite.types import Pose
 

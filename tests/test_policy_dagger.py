@@ -11,16 +11,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from osl_lite.arbiter import method_rows
 from osl_lite.behaviours import HeadingIntent
 from osl_lite.controller import Controller
 from osl_lite.loop import SimBackend, run_loop
-from osl_lite.policy import augment, demos
-from osl_lite.policy.dagger import ShadowExpert, ShadowRecorder
+from osl_lite.methods import method_rows
 from osl_lite.policy.state import command_of
-from osl_lite.policy.train_arenas import TRACE_TRAIN_D_V2, training_ids, training_scenario
 from osl_lite.sim.env import OslEnv
 from osl_lite.sim.scenarios import get_scenario
+from osl_lite.training import augment, demos
+from osl_lite.training.dagger import ShadowExpert, ShadowRecorder
+from osl_lite.training.train_arenas import TRACE_TRAIN_D_V2, training_ids, training_scenario
 from osl_lite.trials import controller_config_for
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -332,7 +332,7 @@ def test_a_dataset_of_a_held_out_arena_is_refused(tmp_path):
 
 
 def test_the_drawn_arenas_are_seeded_clear_of_the_held_out_ones_and_their_starts_downwind():
-    from osl_lite.policy.train_arenas import RANDOM_ARENA_CLEARANCE_M, random_arena
+    from osl_lite.training.train_arenas import RANDOM_ARENA_CLEARANCE_M, random_arena
 
     first = [random_arena(i) for i in range(8)]
     assert [s.id for s in first] == [f"trace-train-r{i:02d}-v2" for i in range(8)]
@@ -359,7 +359,7 @@ def test_the_drawn_arenas_are_seeded_clear_of_the_held_out_ones_and_their_starts
 
 def test_the_drawn_arenas_reach_the_side_walls_as_trace_unseen_a_does():
     """trace-unseen-a's source is 1 m from a side wall: the draw covers sources that near."""
-    from osl_lite.policy.train_arenas import random_arena, side_wall_distance_m
+    from osl_lite.training.train_arenas import random_arena, side_wall_distance_m
 
     near = [s.id for s in map(random_arena, range(40)) if side_wall_distance_m(s) <= 1.0]
     assert len(near) >= 4
@@ -370,7 +370,7 @@ def test_the_drawn_arenas_reach_the_side_walls_as_trace_unseen_a_does():
 def test_the_drawn_arenas_reach_the_upwind_wall_in_an_x_wind_as_unseen_a_and_c_do():
     """trace-unseen-a's and c's sources are 0.5 m from the upwind wall, the wind along x:
     the 1.0 m clearance leaves room for such arenas (at 1.5 m there were none)."""
-    from osl_lite.policy.train_arenas import random_arena, upwind_wall_distance_m
+    from osl_lite.training.train_arenas import random_arena, upwind_wall_distance_m
 
     x_wind = map(random_arena, range(0, 200, 2))  # even NN: the wind along x
     near = [s.id for s in x_wind if upwind_wall_distance_m(s) <= 0.75]

@@ -11,7 +11,7 @@ import pytest
 from osl_lite.config import ControllerConfig
 from osl_lite.controller import Controller
 from osl_lite.loop import SimBackend, run_loop
-from osl_lite.policy import augment, demos
+from osl_lite.planners.learned import PolicyPlanner
 from osl_lite.policy.contract import ContractError
 from osl_lite.policy.memory import (
     MEMORY_NAMES,
@@ -21,11 +21,11 @@ from osl_lite.policy.memory import (
     trial_memory,
     with_memory,
 )
-from osl_lite.policy.planner import PolicyPlanner
 from osl_lite.policy.runtime import PolicyModel, models_dir
 from osl_lite.policy.state import STATE_NAMES
 from osl_lite.sim.env import OslEnv
 from osl_lite.sim.scenarios import get_scenario
+from osl_lite.training import augment, demos
 from osl_lite.trials import controller_config_for
 
 PARAMS = MemoryParams.from_config(ControllerConfig())

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-import osl_lite.policy.demos  # bound to the real run_trials before a test patches it
+import osl_lite.training.demos  # bound to the real run_trials before a test patches it
 import osl_lite.trials
 from osl_lite.cli import main
 from osl_lite.params import ConfigError

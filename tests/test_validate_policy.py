@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from osl_lite.policy.train_arenas import (
+from osl_lite.training.train_arenas import (
     side_wall_distance_m,
     training_scenario,
     upwind_wall_distance_m,

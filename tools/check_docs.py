@@ -93,7 +93,8 @@ def _md_escape(text: str) -> str:
 def behaviour_table() -> str:
     """The behaviour table of osl_lite/arbiter.py; a method's cell is the row's place in
     that method's order (1 is tried first)."""
-    from osl_lite.arbiter import BEHAVIOURS, METHOD_TABLES, METHODS
+    from osl_lite.arbiter import BEHAVIOURS
+    from osl_lite.methods import METHOD_TABLES, METHODS
 
     methods = [m.name for m in METHOD_TABLES]
     lines = [
@@ -1141,8 +1142,8 @@ def _check_commands(
     subcommands: dict[str, argparse.ArgumentParser],
     problems: list[str],
 ) -> None:
-    from osl_lite.arbiter import METHODS
     from osl_lite.experiments import EXPERIMENTS
+    from osl_lite.methods import METHODS
     from osl_lite.sim.scenarios import SCENARIOS
 
     for match in re.finditer(r"(?:^|[\s/])osl-lite\s+([a-z][\w-]*)(.*)", code):

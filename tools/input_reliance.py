@@ -13,7 +13,7 @@ detection memory M (policy/memory.py) has M computed from each trial's S first, 
 inputs shuffled the same way (the LDP offset and the LDP wind each as a pair).
 
 The heading error is what drives the robot: the imitate row heads for psi and cruises at
-the rows' one speed (policy/planner.py), so |C| matters less than its angle.
+the rows' one speed (planners/learned.py), so |C| matters less than its angle.
 """
 
 from __future__ import annotations
@@ -25,11 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
-from osl_lite.policy import demos
 from osl_lite.policy.contract import ContractError
 from osl_lite.policy.memory import with_memory
 from osl_lite.policy.runtime import PolicyModel
 from osl_lite.policy.window import trial_windows
+from osl_lite.training import demos
 
 OFF_DEG = 60.0  # a heading this far off the label's is counted as wrong [deg]
 INPUTS: dict[str, tuple[str, ...]] = {

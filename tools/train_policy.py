@@ -33,12 +33,12 @@ import numpy as np
 
 from osl_lite.config import ControllerConfig
 from osl_lite.outputs import write_json_atomic
-from osl_lite.policy import augment, demos
 from osl_lite.policy.contract import make_sidecar
 from osl_lite.policy.memory import MemoryParams, with_memory
 from osl_lite.policy.state import COMMAND_SIZE
-from osl_lite.policy.train_arenas import training_scenario
 from osl_lite.policy.window import trial_windows
+from osl_lite.training import augment, demos
+from osl_lite.training.train_arenas import training_scenario
 
 MAX_EPOCHS = 200  # [000 III.D]
 PATIENCE_EPOCHS = 20  # [000 III.B.3] epochs without validation-MAE improvement
@@ -70,7 +70,7 @@ def samples(
     8), or (n, window, 14) with `memory` (M of each trial beside its S). With `trial_scenarios` (the scenario id of every trial): setups (n, 4) holds each
     sample's source x, y [m] and unit wind x, y (for the translation's held-out check), and
     with `mirror` each trial comes again reflected about every centre line that lands on no
-    held-out arena (policy/augment.py), the whole trial at once, so the LSTM's windows are
+    held-out arena (training/augment.py), the whole trial at once, so the LSTM's windows are
     of one reflected trial. Without them setups is None."""
     inputs, targets, setups = [], [], []
     starts = np.searchsorted(arrays["trial_index"], trials, side="left")
@@ -190,14 +190,14 @@ def main(argv: list[str] | None = None) -> int:
         "--mirror",
         action="store_true",
         help="add each training trial reflected about the arena's centre lines "
-        "(policy/augment.py; docs/departures.md)",
+        "(training/augment.py; docs/departures.md)",
     )
     parser.add_argument(
         "--shift-m",
         type=float,
         default=None,
         help="moth expert only: every epoch, move each training sample's x and y by an "
-        "offset uniform in +-SHIFT_M on each axis (policy/augment.py; docs/departures.md)",
+        "offset uniform in +-SHIFT_M on each axis (training/augment.py; docs/departures.md)",
     )
     parser.add_argument(
         "--memory",
@@ -373,7 +373,7 @@ def main(argv: list[str] | None = None) -> int:
         "seed": args.seed,
         "split": "80/10/10 by trial",
         "augmentation": "training trials reflected about the arena's centre lines, "
-        "held-out arenas' reflections dropped (policy/augment.py)"
+        "held-out arenas' reflections dropped (training/augment.py)"
         if args.mirror
         else None,
         "translation_m": args.shift_m,

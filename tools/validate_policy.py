@@ -30,8 +30,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from osl_lite.policy.demos import record, train_scenarios
-from osl_lite.policy.train_arenas import corner_arenas, near_wall_arenas, upwind_wall_arenas
+from osl_lite.training.demos import record, train_scenarios
+from osl_lite.training.train_arenas import corner_arenas, near_wall_arenas, upwind_wall_arenas
 
 OPEN_FIRST, OPEN_COUNT = 900, 80
 WALL_FIRST, WALL_COUNT, WALL_WITHIN_M, WALL_TRIALS_EACH = 1000, 30, 1.0, 2

@@ -3,7 +3,7 @@
 `policy.fnn_us`, `policy.lstm_us`: one `session.run` of the shipped fnn-moth and
 lstm-moth (policy/runtime.py: 1 intra-op thread, sequential), batch 1, on z-scored
 windows from a seeded generator; `numpy_fnn_us`, `numpy_lstm_us`: the same networks,
-weights read from the same files, as a numpy forward pass (policy/numpy_forward.py), in
+weights read from the same files, as a numpy forward pass (training/numpy_forward.py), in
 the same run. The network call alone is timed (the z-scoring is the same for both).
 `memory_us`: one step of the detection memory M (policy/memory.py `DetectionMemory.update`,
 the moth's bout rule at 10 Hz), which a model that reads M adds to each query, on a seeded
@@ -19,8 +19,8 @@ import numpy as np
 from osl_lite.bench.stats import percentiles_us
 from osl_lite.config import ControllerConfig
 from osl_lite.policy.memory import DetectionMemory, MemoryParams
-from osl_lite.policy.numpy_forward import NumpyPolicy
 from osl_lite.policy.runtime import PolicyModel, models_dir
+from osl_lite.training.numpy_forward import NumpyPolicy
 
 POLICY_QUERIES = 5_000  # per network and runner; the first 100 warm up and are not kept
 WARM_UP = 100

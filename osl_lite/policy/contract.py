@@ -19,7 +19,7 @@
 |                 | (n each with M) the network reads (S - mean) / std and writes     |
 |                 | (C - mean) / std                                                  |
 | training        | how it was trained (epochs, early stop, split, test MSE, ...)     |
-| provenance      | the dataset's provenance (policy/demos.py)                        |
+| provenance      | the dataset's provenance (training/demos.py)                        |
 
 `check_contract` refuses, with one line saying what differs, a sidecar that does not
 match this package's S and C or is malformed, and an ONNX file whose inputs, outputs,

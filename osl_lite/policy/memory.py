@@ -24,10 +24,10 @@ detection rule, so a network given (S, M) sees what the expert decided on
 d_k is the bout of perception/bout.py (the moth's d_k) run on S's (t, rho), with the
 window and threshold the sidecar records (`MemoryParams`), so the dataset and the robot
 compute M alike: `trial_memory` for a recorded trial, `DetectionMemory.update` step by
-step at run time (policy/planner.py), the same code. M depends on positions only through
+step at run time (planners/learned.py), the same code. M depends on positions only through
 differences, so a translation of x and y leaves it unchanged; a reflection flips
 ldp_dx/ldp_ux (about x = x_c), ldp_dy/ldp_uy (about y = y_c) and, for one reflection
-alone, the side (policy/augment.py).
+alone, the side (training/augment.py).
 """
 
 from __future__ import annotations

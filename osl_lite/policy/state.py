@@ -1,7 +1,7 @@
 """000's state S and command C (section III.B.1, Table I, equations (2)-(4)).
 
-One `StateFunction` builds S from the Percept, for the demonstrations (policy/demos.py)
-and for the policy at run time (policy/planner.py): the network sees at run time exactly
+One `StateFunction` builds S from the Percept, for the demonstrations (training/demos.py)
+and for the policy at run time (planners/learned.py): the network sees at run time exactly
 what it saw in training, in the same units.
 
     S = (t, u_x, u_y, rho, x, y, v_x, v_y)            (000 eq. 3)
@@ -100,11 +100,3 @@ class StateFunction:
 def command_of(speed_mps: float, heading_rad: float) -> tuple[float, float]:
     """C = (v_c cos psi_c, v_c sin psi_c)   (000 eq. 2)."""
     return (speed_mps * math.cos(heading_rad), speed_mps * math.sin(heading_rad))
-
-
-def heading_of(command: tuple[float, float]) -> float | None:
-    """psi_c = atan2(v_c,y, v_c,x); None for C = 0 (no heading)."""
-    vcx, vcy = command
-    if vcx == 0.0 and vcy == 0.0:
-        return None
-    return math.atan2(vcy, vcx)

@@ -38,8 +38,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from osl_lite.arbiter import METHODS
 from osl_lite.config import ControllerConfig, read_toml, split_config
+from osl_lite.methods import METHODS
 from osl_lite.params import ConfigError, key_text, show
 from osl_lite.sim.scenarios import SCENARIOS, Scenario
 from osl_lite.trials import MAX_TRIALS, controller_config_for, resolve_scenario

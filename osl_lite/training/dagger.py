@@ -20,10 +20,11 @@ import dataclasses
 
 import numpy as np
 
-from osl_lite.arbiter import first_match, method_of, method_rows
+from osl_lite.arbiter import select
 from osl_lite.behaviours import HeadingIntent
 from osl_lite.config import ControllerConfig
 from osl_lite.controller import Decision
+from osl_lite.methods import method_of, method_rows
 from osl_lite.perception.percept import NO_PLAN, Percept, flags_of
 from osl_lite.policy.state import StateFunction, command_of
 
@@ -42,7 +43,7 @@ class ShadowExpert:
     def label(self, percept: Percept) -> tuple[int, tuple[float, float] | None]:
         """The expert's row this step and its C (None for a row without a heading)."""
         plan = NO_PLAN if self._planner is None else self._planner.update(percept)
-        row = first_match(self._rows, flags_of(percept, plan))
+        row = select(self._rows, flags_of(percept, plan))
         intent = row.act(percept, plan, self._motion)
         if isinstance(intent, HeadingIntent):
             # C = v_c (cos psi_c, sin psi_c), v_c the rows' cruise speed (policy/state.py)

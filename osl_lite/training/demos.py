@@ -1,6 +1,6 @@
 """Expert demonstrations (000 section III.B.2): S and C at every step of the experts' trials.
 
-Each expert (`moth`, `bayes`) runs on the training scenarios (policy/train_arenas.py:
+Each expert (`moth`, `bayes`) runs on the training scenarios (training/train_arenas.py:
 trace-train-{a,b,c}-v2 by default, or -v1, and our trace-train-d where asked) through the trial runner
 (`trials.run_trials`, on its executor: all cores by default, or Ray tasks), trial i of a scenario from its start i mod n (the starts
 were drawn at random downwind, sim/scenarios.py) with seed base_seed + i. The trial runner's
@@ -41,7 +41,6 @@ from osl_lite.behaviours import HeadingIntent
 from osl_lite.config import Motion
 from osl_lite.controller import Decision
 from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
-from osl_lite.policy.dagger import ShadowRecorderFactory
 from osl_lite.policy.runtime import models_dir
 from osl_lite.policy.state import (
     COMMAND_NAMES,
@@ -50,7 +49,8 @@ from osl_lite.policy.state import (
     StateFunction,
     command_of,
 )
-from osl_lite.policy.train_arenas import DEFAULT_ARENAS, training_ids, training_scenario
+from osl_lite.training.dagger import ShadowRecorderFactory
+from osl_lite.training.train_arenas import DEFAULT_ARENAS, training_ids, training_scenario
 from osl_lite.trials import (
     LocalExecutor,
     TrialExecutor,
@@ -110,7 +110,7 @@ def train_scenarios(
     random_arenas_from: int = 0,
 ) -> tuple[str, ...]:
     """The training scenarios trace-train-{arenas} and `random_arenas` drawn ones
-    (trace-train-rNN, policy/train_arenas.py), NN from `random_arenas_from` on, at scenario
+    (trace-train-rNN, training/train_arenas.py), NN from `random_arenas_from` on, at scenario
     version `version`."""
     if version not in SCENARIO_VERSIONS:
         raise ValueError(f"scenario version must be one of {SCENARIO_VERSIONS}, got {version}")
@@ -162,7 +162,7 @@ def record(
     """Run `trials` demonstrations of `expert` over `scenarios` on `executor` (default:
     this machine's `workers` processes) and write the dataset to `out_path`; returns its
     provenance. With a `driver` (a learned method) the driver steers every trial and the
-    expert labels its states in shadow (policy/dagger.py): DAgger's data."""
+    expert labels its states in shadow (training/dagger.py): DAgger's data."""
     if expert not in EXPERTS:
         raise ValueError(f"unknown expert {expert!r}: valid are {', '.join(EXPERTS)}")
     if driver is not None and not driver.endswith(f"-{expert}"):
@@ -218,7 +218,7 @@ def record(
         "driver": driver or expert,
         "labels": "the expert driving"
         if driver is None
-        else "the expert in shadow of the driver (DAgger, policy/dagger.py)",
+        else "the expert in shadow of the driver (DAgger, training/dagger.py)",
         "scenarios": list(scenarios),
         "trials": trials,
         "base_seed": base_seed,

@@ -3,7 +3,7 @@
 000 trains on three arenas whose wind blows along +-y; its unseen arena a blows along -x.
 trace-train-d is ours (docs/departures.md): the same 4 x 9 m arena and fan, the wind
 towards -x, so that the demonstrations hold a wind along x at all. Its source (0.5, 5.5)
-was placed so that it and its mirror images (policy/augment.py) stand at least 1.5 m from
+was placed so that it and its mirror images (training/augment.py) stand at least 1.5 m from
 every held-out source with the same wind (trace-unseen-{a,b,c}, trace-table2); the starts
 were drawn once, uniformly 1.5-2.5 m downwind and within 0.6 m across the jet
 (numpy.random.default_rng(11): distance, offset, yaw in turn, 8 times), as 000's are "random downwind".
@@ -17,7 +17,7 @@ numpy.random.default_rng(RANDOM_ARENA_SEED + NN): the wind towards +-x (even NN)
 source uniform where the fan fits upwind of it and starts 1.5 m downwind fit inside the
 walls, and anywhere across the wind (0.45 m from a side wall at least: arenas by a wall
 and in a corner, as trace-unseen-a's source is 1 m from one), redrawn while the source or
-a mirror image of it (policy/augment.py) stands within RANDOM_ARENA_CLEARANCE_M (1.0 m)
+a mirror image of it (training/augment.py) stands within RANDOM_ARENA_CLEARANCE_M (1.0 m)
 of a held-out source of the same wind; 8 starts uniformly 1.5-3 m downwind (less where the
 wall is nearer), within 1.0 m across the jet (000's held-out starts reach 0.97 m) and
 inside the walls, yaw uniform. (Earlier draws: up to commit fc43a0d the source stood
@@ -72,7 +72,7 @@ HELD_OUT_PREFIXES: tuple[str, ...] = ("trace-unseen-", "trace-table2-")
 
 TRACE_TRAIN_D_V1 = _trace(
     "trace-train-d-v1",
-    "ours (policy/train_arenas.py): 4 x 9 m arena, source (0.5, 5.5), fan blowing towards -x",
+    "ours (training/train_arenas.py): 4 x 9 m arena, source (0.5, 5.5), fan blowing towards -x",
     (0.5, 5.5),
     math.pi,
     (
@@ -93,7 +93,7 @@ _EXTRA: dict[str, Scenario] = {s.id: s for s in (TRACE_TRAIN_D_V1, TRACE_TRAIN_D
 def random_arena(index: int, version: int = 2) -> Scenario:
     """trace-train-r{index:02d}-v{version}: the trace arena, source, wind and starts drawn
     (module docstring)."""
-    from osl_lite.policy.augment import MIRRORS, held_out_clash
+    from osl_lite.training.augment import MIRRORS, held_out_clash
 
     x_min, x_max = TRACE_TRAIN_D_V1.arena.x_min_m, TRACE_TRAIN_D_V1.arena.x_max_m
     y_min, y_max = TRACE_TRAIN_D_V1.arena.y_min_m, TRACE_TRAIN_D_V1.arena.y_max_m
@@ -143,7 +143,7 @@ def random_arena(index: int, version: int = 2) -> Scenario:
                 starts.append((round(float(x), 2), round(float(y), 2), round(float(yaw), 2)))
         base = _trace(
             scenario_id.removesuffix(f"-v{version}") + "-v1",
-            f"ours (policy/train_arenas.py): 4 x 9 m arena, source ({sx:g}, {sy:g}), drawn",
+            f"ours (training/train_arenas.py): 4 x 9 m arena, source ({sx:g}, {sy:g}), drawn",
             (sx, sy),
             heading,
             tuple(starts),
