@@ -132,7 +132,7 @@ def _towards(
 
 
 def find_plume(percept: Percept, plan: Plan, motion: Motion) -> HeadingIntent:
-    """Find-plume, reference 1.1: sweep across the flow (planners/sweep.py)."""
+    """Find-plume, reference 1.1: sweep across the flow (planners/find_plume.py)."""
     return _trace_heading(percept, motion, plan.sweep_heading_rad)
 
 

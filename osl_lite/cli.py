@@ -135,7 +135,7 @@ def _check_rendered(scenario) -> None:
     if scenario.sensors.camera.mode != "rendered":
         return
     from osl_lite.params import ConfigError
-    from osl_lite.sim.rendered_camera import load_detector, model_path
+    from osl_lite.sim.camera_render import load_detector, model_path
 
     try:
         path = model_path(scenario.sensors.camera)

@@ -21,6 +21,7 @@ examples under "explore"; one whose settings say `derandomize=True` stays derand
 
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -106,12 +107,16 @@ def run_harness(exe: Path, commands: list[str]) -> list[str]:
 
 @pytest.fixture(scope="session")
 def load_tool():
-    """A script of tools/ as a module: load_tool("input_reliance") -> its module."""
+    """A script of tools/ as a module, the one way tests load a tool:
+    load_tool("input_reliance") -> tools/input_reliance.py, load_tool("protogen/schema")
+    -> tools/protogen/schema.py."""
     import importlib.util
 
     def load(name: str):
-        spec = importlib.util.spec_from_file_location(name, ROOT / "tools" / f"{name}.py")
+        path = ROOT / "tools" / f"{name}.py"
+        spec = importlib.util.spec_from_file_location(name.replace("/", "."), path)
         module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module  # dataclasses look their module up there
         spec.loader.exec_module(module)
         return module
 

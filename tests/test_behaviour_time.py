@@ -3,18 +3,19 @@
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 
 import pytest
 
 from osl_lite.trials import controller_config_for, resolve_scenario, run_trials
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
-import behaviour_time
+
+@pytest.fixture(scope="module")
+def behaviour_time(load_tool):
+    """tools/behaviour_time.py as a module."""
+    return load_tool("behaviour_time")
 
 
-def test_shares_of_real_logs_add_up_and_split_by_outcome(tmp_path):
+def test_shares_of_real_logs_add_up_and_split_by_outcome(tmp_path, behaviour_time):
     # two short trials: 20 s is too short to find the source from start 0, so both fail
     scenario = resolve_scenario("fusion-laminar-v1", {"time_limit_s": 20.0})
     config = controller_config_for(scenario, {})
@@ -30,7 +31,7 @@ def test_shares_of_real_logs_add_up_and_split_by_outcome(tmp_path):
     assert not found and sum(counts.values()) == 201  # 0.0 .. 20.0 s at 10 Hz
 
 
-def test_a_found_search_is_one_that_ends_in_declare(tmp_path):
+def test_a_found_search_is_one_that_ends_in_declare(tmp_path, behaviour_time):
     log = tmp_path / "seed0000-start0.csv"
     log.write_text("t,behaviour\n0.0,crosswind\n0.1,olfaction\n0.2,olfaction\n0.3,declare\n")
     result = behaviour_time.shares([log])
@@ -38,7 +39,7 @@ def test_a_found_search_is_one_that_ends_in_declare(tmp_path):
     assert result["behaviours"]["olfaction"] == {"all": 0.5, "found": 0.5, "not_found": None}
 
 
-def test_cli_writes_json_and_refuses_an_empty_folder(tmp_path, capsys):
+def test_cli_writes_json_and_refuses_an_empty_folder(tmp_path, capsys, behaviour_time):
     log = tmp_path / "seed0000-start0.csv"
     log.write_text("t,behaviour\n0.0,crosswind\n")
     out = tmp_path / "shares.json"

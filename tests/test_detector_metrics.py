@@ -4,7 +4,6 @@ VOC 2010+ all-point interpolation. Needs no torch (the tool imports it only to t
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -14,13 +13,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.fixture(scope="module")
-def tool():
-    spec = importlib.util.spec_from_file_location(
-        "train_detector", ROOT / "tools/train_detector.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def tool(load_tool):
+    """tools/train_detector.py as a module."""
+    return load_tool("train_detector")
 
 
 class Canned:

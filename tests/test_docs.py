@@ -1,7 +1,6 @@
 """README.md and docs/ against the code and results/: `tools/check_docs.py`, and checks of
 its checks (each one is shown to fail on a doc that is wrong). Nothing here runs a trial."""
 
-import importlib.util
 import json
 import re
 import subprocess
@@ -16,9 +15,18 @@ from osl_lite.experiments import FUSION_TABLE3
 from osl_lite.methods import METHOD_TABLES, METHODS
 
 ROOT = Path(__file__).resolve().parent.parent
-_spec = importlib.util.spec_from_file_location("check_docs", ROOT / "tools" / "check_docs.py")
-check_docs = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(check_docs)
+# the docs with generated sections (check_docs.GENERATORS names a generator for each)
+GENERATED_DOCS = sorted(
+    str(path.relative_to(ROOT))
+    for path in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    if "<!-- begin generated: " in path.read_text()
+)
+
+
+@pytest.fixture(scope="module")
+def check_docs(load_tool):
+    """tools/check_docs.py as a module."""
+    return load_tool("check_docs")
 
 
 def section(text: str, name: str) -> str:
@@ -36,8 +44,9 @@ def table_rows(markdown: str) -> list[list[str]]:
 
 
 # ------------------------------------------------------------------ the docs are current
-@pytest.mark.parametrize("relative", sorted({file for file, _ in check_docs.GENERATORS}))
-def test_generated_sections_are_current(relative):
+@pytest.mark.parametrize("relative", GENERATED_DOCS)
+def test_generated_sections_are_current(relative, check_docs):
+    assert relative in {file for file, _ in check_docs.GENERATORS}
     problems = []
     text = (ROOT / relative).read_text()
     assert check_docs.regenerate(text, relative, problems) == text, (
@@ -46,19 +55,19 @@ def test_generated_sections_are_current(relative):
     assert problems == []
 
 
-def test_layout_names_existing_paths_and_every_module():
+def test_layout_names_existing_paths_and_every_module(check_docs):
     problems = []
     check_docs.check_layout((ROOT / "README.md").read_text(), problems)
     assert not problems, "\n".join(problems)
 
 
-def test_paths_commands_and_modules_named_in_the_docs_exist():
+def test_paths_commands_and_modules_named_in_the_docs_exist(check_docs):
     problems = []
     check_docs.check_paths_and_commands(problems)
     assert not problems, "\n".join(problems)
 
 
-def test_setup_commands_are_shown_and_ci_runs_them():
+def test_setup_commands_are_shown_and_ci_runs_them(check_docs):
     problems = []
     readme = (ROOT / "README.md").read_text()
     ci = (ROOT / ".ci" / "run").read_text()
@@ -69,13 +78,13 @@ def test_setup_commands_are_shown_and_ci_runs_them():
     assert len(problems) == 2
 
 
-def test_toml_blocks_are_valid_config_files():
+def test_toml_blocks_are_valid_config_files(check_docs):
     problems = []
     check_docs.check_toml_blocks(problems)
     assert not problems, "\n".join(problems)
 
 
-def test_the_command_reports_and_exits_1_or_0():
+def test_the_command_reports_and_exits_1_or_0(check_docs):
     run = subprocess.run(
         [sys.executable, str(ROOT / "tools" / "check_docs.py")], capture_output=True, text=True
     )
@@ -137,14 +146,14 @@ def test_results_table3_matches_the_trials_in_its_json():
 
 
 # ------------------------------------------------------- each check fails on a wrong doc
-def test_a_hand_edited_generated_section_is_stale():
+def test_a_hand_edited_generated_section_is_stale(check_docs):
     text = (ROOT / "README.md").read_text()
     edited = text.replace("| 1 | declare | 50 |", "| 1 | declare | 55 |")
     assert edited != text
     assert check_docs.regenerate(edited, "README.md", []) == text
 
 
-def test_broken_or_unknown_markers_are_reported():
+def test_broken_or_unknown_markers_are_reported(check_docs):
     problems = []
     text = "<!-- begin generated: behaviour-table (python tools/check_docs.py --write) -->\n"
     check_docs.regenerate(text, "README.md", problems)
@@ -159,7 +168,7 @@ def test_broken_or_unknown_markers_are_reported():
     assert any("no generator for section 'nowhere'" in p for p in problems)
 
 
-def test_a_missing_results_file_is_a_problem_not_a_traceback(tmp_path, monkeypatch):
+def test_a_missing_results_file_is_a_problem_not_a_traceback(tmp_path, monkeypatch, check_docs):
     monkeypatch.setattr(check_docs, "ROOT", tmp_path)
     text = (ROOT / "docs" / "results.md").read_text()
     problems = []
@@ -168,7 +177,7 @@ def test_a_missing_results_file_is_a_problem_not_a_traceback(tmp_path, monkeypat
     assert not any("missing" in p for p in problems)
 
 
-def test_layout_parsing_nests_folders_and_expands_braces():
+def test_layout_parsing_nests_folders_and_expands_braces(check_docs):
     text = (
         "## Layout\n\n```\n"
         "osl_lite/        the package\n"
@@ -190,7 +199,7 @@ def test_layout_parsing_nests_folders_and_expands_braces():
     ]
 
 
-def test_layout_check_fails_on_a_missing_path_and_an_unnamed_module():
+def test_layout_check_fails_on_a_missing_path_and_an_unnamed_module(check_docs):
     problems = []
     text = "## Layout\n\n```\nosl_lite/   x\n  nowhere.py   y\n```\n"
     check_docs.check_layout(text, problems)
@@ -211,7 +220,7 @@ def test_layout_check_fails_on_a_missing_path_and_an_unnamed_module():
         ("robot.nowhere", "is no --config key"),
     ],
 )
-def test_a_wrong_path_or_module_is_reported(token, complaint):
+def test_a_wrong_path_or_module_is_reported(token, complaint, check_docs):
     problems = []
     check_docs._check_token(token, "doc:1", problems, inline=True)
     assert len(problems) == 1 and complaint in problems[0]
@@ -231,7 +240,7 @@ def test_a_wrong_path_or_module_is_reported(token, complaint):
         "robot.safety.stale_laser_s",
     ],
 )
-def test_a_right_path_or_module_passes(token):
+def test_a_right_path_or_module_passes(token, check_docs):
     problems = []
     check_docs._check_token(token, "doc:1", problems, inline=True)
     assert problems == []
@@ -248,13 +257,13 @@ def test_a_right_path_or_module_passes(token):
         ("osl-lite experiment table9 --trials 10", "no experiment table9"),
     ],
 )
-def test_a_wrong_command_is_reported(code, complaint):
+def test_a_wrong_command_is_reported(code, complaint, check_docs):
     problems = []
     check_docs._check_commands(code, "doc:1", check_docs._subcommands(), problems)
     assert len(problems) == 1 and complaint in problems[0]
 
 
-def test_a_right_command_passes():
+def test_a_right_command_passes(check_docs):
     problems = []
     for code in (
         ".venv/bin/osl-lite sim --scenario fusion-turbulent-v1 --method fusion --seed 0",
@@ -267,14 +276,14 @@ def test_a_right_command_passes():
     assert problems == []
 
 
-def test_a_step_log_column_that_does_not_exist_is_reported():
+def test_a_step_log_column_that_does_not_exist_is_reported(check_docs):
     problems = []
     text = "read the `behaviour` and\n`odour_colour` columns; the `t` column"
     check_docs.check_log_columns(text, "doc", problems)
     assert problems == ["doc:1: the step log has no column odour_colour"]
 
 
-def test_a_wrong_toml_block_is_reported(tmp_path, monkeypatch):
+def test_a_wrong_toml_block_is_reported(tmp_path, monkeypatch, check_docs):
     (tmp_path / "docs").mkdir()
     (tmp_path / "README.md").write_text("```toml\n[controller.motion]\ncruise_mps = 9.0\n```\n")
     monkeypatch.setattr(check_docs, "README", tmp_path / "README.md")
@@ -285,7 +294,7 @@ def test_a_wrong_toml_block_is_reported(tmp_path, monkeypatch):
     assert len(problems) == 1 and "controller.motion.cruise_mps" in problems[0]
 
 
-def test_a_wrong_grid_file_block_is_reported(tmp_path, monkeypatch):
+def test_a_wrong_grid_file_block_is_reported(tmp_path, monkeypatch, check_docs):
     """A block with a [sweep] table is checked as a sweep's grid file, every cell."""
     grid = '[sweep]\nscenarios = ["fusion-laminar-v1"]\nmethods = ["bayes"]\ntrials = 1\n'
     (tmp_path / "docs").mkdir()

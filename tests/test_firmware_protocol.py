@@ -32,8 +32,11 @@ GENERATED = [
 ]
 SEEDED = settings(derandomize=True, max_examples=150, deadline=None)
 
-sys.path.insert(0, str(ROOT / "tools"))
-from protogen import schema as protogen
+
+@pytest.fixture(scope="module")
+def protogen(load_tool):
+    """tools/protogen/schema.py as a module."""
+    return load_tool("protogen/schema")
 
 
 def message_of(row: dict):
@@ -43,8 +46,7 @@ def message_of(row: dict):
 # A slow reference encoder, written from the README's wire format only -----------------
 
 
-def reference_frame(message_name: str, fields: dict) -> bytes:
-    schema = protogen.load_schema()
+def reference_frame(schema, message_name: str, fields: dict) -> bytes:
     (message,) = [m for m in schema.messages if m.name == message_name]
     payload = bytes([message.id])
     for f in message.fields:
@@ -78,8 +80,9 @@ def test_golden_encode_python(row):
 
 
 @pytest.mark.parametrize("row", GOLDEN["encode"], ids=lambda r: r["name"])
-def test_golden_encode_reference(row):
-    assert reference_frame(row["message"], row["fields"]).hex() == row["frame_hex"]
+def test_golden_encode_reference(row, protogen):
+    schema = protogen.load_schema()
+    assert reference_frame(schema, row["message"], row["fields"]).hex() == row["frame_hex"]
 
 
 @pytest.mark.parametrize("row", GOLDEN["encode"], ids=lambda r: r["name"])
@@ -265,14 +268,14 @@ def test_encoding_a_value_that_does_not_fit_names_the_field():
 # The schema fingerprint ---------------------------------------------------------------
 
 
-def test_fingerprint_is_crc32_of_the_canonical_definitions():
+def test_fingerprint_is_crc32_of_the_canonical_definitions(protogen):
     schema = protogen.load_schema()
     text = protogen.canonical_text(schema)
     assert sp.SCHEMA_FINGERPRINT == zlib.crc32(text.encode("utf-8"))
     assert "field wind_speed_cmps u16 cm/s" in text
 
 
-def test_fingerprint_changes_with_a_field_type_but_not_with_a_description():
+def test_fingerprint_changes_with_a_field_type_but_not_with_a_description(protogen):
     schema = protogen.load_schema()
     sample = schema.messages[1]
     retyped = replace(sample, fields=(replace(sample.fields[0], type="u16"),) + sample.fields[1:])
@@ -380,7 +383,7 @@ def test_the_framing_header_compiles_on_its_own(tmp_path):
     assert build.returncode == 0, build.stderr
 
 
-def test_the_schema_and_the_framing_agree_on_the_framing_sizes():
+def test_the_schema_and_the_framing_agree_on_the_framing_sizes(protogen):
     schema = protogen.load_schema()
     assert protogen.CRC_BYTES == framing.CRC_BYTES
     assert protogen.COBS_MAX_BLOCK == framing.COBS_MAX_BLOCK
@@ -398,14 +401,14 @@ def test_sample_gives_the_wind_speed_in_si_exactly_as_a_division():
     assert all(sp.Sample(0, 0, v, 0, 0, 0, 0).wind_speed_mps == v / 100 for v in range(1 << 16))
 
 
-def test_the_si_column_is_read_from_messages_toml():
+def test_the_si_column_is_read_from_messages_toml(protogen):
     schema = protogen.load_schema()
     (sample,) = [m for m in schema.messages if m.name == "sample"]
     scaled = {f.name: f.si for f in sample.fields if f.si is not None}
     assert scaled == {"wind_speed_cmps": protogen.SiScale("wind_speed_mps", "m/s", 100)}
 
 
-def test_the_si_column_is_not_wire_content_so_the_fingerprint_ignores_it():
+def test_the_si_column_is_not_wire_content_so_the_fingerprint_ignores_it(protogen):
     schema = protogen.load_schema()
     assert "wind_speed_mps" not in protogen.canonical_text(schema)
     unscaled = replace(
@@ -441,7 +444,7 @@ SI_LINE = '  si = { name = "wind_speed_mps", unit = "m/s", divisor = 100 }'
         ("[protocol]", "[protocl]", r"messages\.toml: missing protocol"),
     ],
 )
-def test_schema_errors_name_the_entry(tmp_path, old, new, error):
+def test_schema_errors_name_the_entry(tmp_path, old, new, error, protogen):
     assert old in SCHEMA_TEXT
     path = tmp_path / "messages.toml"
     path.write_text(SCHEMA_TEXT.replace(old, new, 1))

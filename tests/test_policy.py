@@ -167,13 +167,9 @@ def test_the_numpy_forward_pass_is_the_onnx_network(name):
 
 
 @pytest.mark.parametrize("name", MODELS)
-def test_onnx_agrees_with_torch_to_1e_5(name):
+def test_onnx_agrees_with_torch_to_1e_5(name, load_tool):
     torch = pytest.importorskip("torch")
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("train_policy", ROOT / "tools/train_policy.py")
-    train = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(train)
+    train = load_tool("train_policy")
     path = models_dir() / f"{name}.onnx"
     model = PolicyModel.load(path)
     training = model.sidecar["training"]
@@ -207,13 +203,9 @@ def test_onnx_agrees_with_torch_to_1e_5(name):
             assert np.abs(net(torch.from_numpy(row)).numpy() - ort).max() < 1e-5
 
 
-def test_a_tiny_seeded_training_run_lowers_its_loss(tmp_path):
+def test_a_tiny_seeded_training_run_lowers_its_loss(tmp_path, load_tool):
     pytest.importorskip("torch")
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("train_policy", ROOT / "tools/train_policy.py")
-    train = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(train)
+    train = load_tool("train_policy")
     dataset = tmp_path / "moth.npz"
     demos.record("moth", 10, dataset, workers=1)
     out = tmp_path / "fnn-tiny.onnx"

@@ -3,7 +3,6 @@ shadow expert, and the mirror augmentation of S and C."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 from pathlib import Path
@@ -26,11 +25,10 @@ from osl_lite.trials import controller_config_for
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _train_module():
-    spec = importlib.util.spec_from_file_location("train_policy", ROOT / "tools/train_policy.py")
-    train = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(train)
-    return train
+@pytest.fixture(scope="module")
+def train(load_tool):
+    """tools/train_policy.py as a module."""
+    return load_tool("train_policy")
 
 
 class Tee:
@@ -222,7 +220,7 @@ def test_a_translation_moves_every_step_of_a_window_alike_and_nothing_else():
     assert np.allclose(flat, moved[:, 0])
 
 
-def test_a_translation_onto_a_held_out_source_with_its_wind_is_caught():
+def test_a_translation_onto_a_held_out_source_with_its_wind_is_caught(train):
     """trace-train-d's source (0.5, 5.5), wind -x, moved by (0.5, -5.5) stands on
     trace-unseen-a's (1, 0), wind -x: a clash. The same move with the wind along +y is not
     one, and neither is a move that stops 1.2 m short."""
@@ -237,7 +235,6 @@ def test_a_translation_onto_a_held_out_source_with_its_wind_is_caught():
         False,
         False,
     ]
-    train = _train_module()
     drawn = train.translation_offsets(
         np.repeat(setups[:1], 2000, axis=0), 5.0, held_out, np.random.default_rng(0)
     )
@@ -275,8 +272,7 @@ def _fake_dataset(
     )
 
 
-def test_datasets_aggregate_trial_by_trial_and_mirrors_multiply_the_samples(tmp_path):
-    train = _train_module()
+def test_datasets_aggregate_trial_by_trial_and_mirrors_multiply_the_samples(tmp_path, train):
     first, second = tmp_path / "a.npz", tmp_path / "b.npz"
     _fake_dataset(first, ["trace-train-a-v2", "trace-train-c-v2"], 14, seed=1)
     _fake_dataset(second, ["trace-train-d-v2"], 14, seed=2)
@@ -311,10 +307,9 @@ def test_datasets_aggregate_trial_by_trial_and_mirrors_multiply_the_samples(tmp_
     ],
 )
 def test_translation_is_refused_for_the_bayesian_expert_and_out_of_range(
-    tmp_path, capsys, expert, shift, message
+    tmp_path, capsys, expert, shift, message, train
 ):
     pytest.importorskip("torch")
-    train = _train_module()
     dataset, out = tmp_path / "d.npz", tmp_path / "x.onnx"
     _fake_dataset(dataset, ["trace-train-a-v2"] * 3, 10, seed=4, expert=expert)
     argv = ["--dataset", str(dataset), "--arch", "fnn", "--out", str(out), "--shift-m", shift]
@@ -323,8 +318,7 @@ def test_translation_is_refused_for_the_bayesian_expert_and_out_of_range(
     assert not out.exists()
 
 
-def test_a_dataset_of_a_held_out_arena_is_refused(tmp_path):
-    train = _train_module()
+def test_a_dataset_of_a_held_out_arena_is_refused(tmp_path, train):
     bad = tmp_path / "bad.npz"
     _fake_dataset(bad, ["trace-train-a-v2", "trace-unseen-a-v2"], 5, seed=3)
     with pytest.raises(ValueError, match="trace-unseen-a-v2 is held out"):

@@ -9,8 +9,8 @@ import numpy as np
 from onnx_models import constant_model
 
 from osl_lite.cli import main
+from osl_lite.sim.camera_render import RenderedCamera
 from osl_lite.sim.env import OslEnv
-from osl_lite.sim.rendered_camera import RenderedCamera
 from osl_lite.sim.scenarios import get_scenario
 from osl_lite.types import STOP, PlumeBox
 

@@ -29,10 +29,10 @@ from __future__ import annotations
 
 from osl_lite.config import ControllerConfig
 from osl_lite.perception.percept import Percept, Plan
+from osl_lite.planners.find_plume import Sweep
 from osl_lite.planners.map_sweep import MapSweep
 from osl_lite.planners.search_area import clip_to_area
 from osl_lite.planners.source_grid import FixedSourceGrid, FloatSourceGrid, GridSpec
-from osl_lite.planners.sweep import Sweep
 
 _EPS_S = 1e-9
 

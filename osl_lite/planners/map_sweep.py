@@ -31,8 +31,8 @@ import math
 import numpy as np
 
 from osl_lite.config import SearchArea
+from osl_lite.planners.find_plume import Sweep
 from osl_lite.planners.source_grid import FixedSourceGrid, FloatSourceGrid
-from osl_lite.planners.sweep import Sweep
 from osl_lite.types import Pose
 
 

@@ -44,8 +44,8 @@ from dataclasses import dataclass
 
 from osl_lite.config import ControllerConfig
 from osl_lite.perception.percept import Percept, Plan
+from osl_lite.planners.find_plume import Sweep
 from osl_lite.planners.search_area import clip_to_area
-from osl_lite.planners.sweep import Sweep
 from osl_lite.types import Pose
 
 TURN_ALLOWANCE_S = 3.0  # added to every leg's time limit: turning on the spot [s] [G]

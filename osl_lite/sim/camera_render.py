@@ -1,5 +1,7 @@
-"""A rendered Pi camera: what the Waffle Pi's camera sees from the robot's pose, as a BGR
-image, for the detector (and `osl-lite emulate --camera`).
+"""The rendered Pi camera: what the Waffle Pi's camera sees from the robot's pose, as a
+BGR image (`CameraRenderer`, for the detector and `osl-lite emulate --camera`), and the
+simulator's camera that puts those frames through the real detector (`RenderedCamera`,
+`--camera rendered`).
 
 Pinhole camera at the camera joint (CameraParams offsets, height camera_height_m), level,
 looking along the robot's heading; the Pi camera v2's 62.2 x 48.8 deg field of view at
@@ -19,22 +21,41 @@ is a translucent disc of its radius (at least min_vapour_radius_m), alpha fallin
 age, blurred and broken up by noise, hidden where the column's wall or box is nearer.
 Lighting: an exposure gain and a colour tint per episode (`new_lighting`), a slow drift
 of the gain, vignetting, and Gaussian sensor noise; all randomness from the rng passed in.
+
+The simulator's camera when `camera.mode = "rendered"` (`--camera rendered`): every
+processed frame is drawn from the robot's pose and put through the
+real detector (perception/detector.py), instead of the oracle's box from geometry.
+
+Timing is the oracle's (sensors.CameraOracle): one processed frame every frame_stride /
+frame_rate_hz s, delivered latency_s later. The detector is loaded once per process and
+model file (a trial builds a new env; onnxruntime sessions are reused, detection is
+stateless). The rendering's randomness (lighting per episode, sensor noise, vapour
+texture) comes from the env's rng, so a seed gives the same frames.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import cv2
 import numpy as np
 
-from osl_lite.params import Params, param
+from osl_lite.params import ConfigError, Params, param
+from osl_lite.perception.detector import (
+    SHIPPED_MODEL,
+    ModelRefused,
+    PlumeDetector,
+    plume_box,
+    sidecar_options,
+)
 from osl_lite.sim.arena import Arena
 from osl_lite.sim.plume import PuffPlume
-from osl_lite.sim.sensors import CameraParams, body_to_world, focal_length_px
+from osl_lite.sim.sensors import CameraOracle, CameraParams, body_to_world, focal_length_px
 from osl_lite.sim.wind import FanSpec
-from osl_lite.types import Pose
+from osl_lite.types import PlumeBox, Pose
 
 
 @dataclass(frozen=True)
@@ -287,3 +308,63 @@ def vapour_box(
     if len(xs) == 0:
         return None
     return int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1
+
+
+# ---------------------------------------------------------------- --camera rendered
+def model_path(params: CameraParams) -> Path:
+    """The detector_model setting, or the shipped model; ConfigError when neither exists."""
+    path = Path(params.detector_model) if params.detector_model else SHIPPED_MODEL
+    if not path.is_file():
+        raise ConfigError(
+            f"camera.detector_model: no ONNX model at {path}; give a YOLO export "
+            f"(--detector MODEL.onnx) or use --camera oracle"
+        )
+    return path
+
+
+@functools.lru_cache(maxsize=4)
+def load_detector(path: str, mtime_ns: int) -> PlumeDetector:
+    """One detector per model file and version in this process."""
+    del mtime_ns  # part of the cache key: a retrained file is loaded again
+    try:
+        return PlumeDetector(path, **sidecar_options(path))
+    except ModelRefused as exc:
+        raise ConfigError(f"camera.detector_model: {exc}") from None
+
+
+class RenderedCamera(CameraOracle):
+    """CameraOracle's schedule and latency; the box from pixels and the detector."""
+
+    def __init__(
+        self,
+        params: CameraParams,
+        renderer: CameraRenderer,
+        plume: PuffPlume,
+        detector: PlumeDetector,
+    ) -> None:
+        super().__init__(params)
+        self.renderer, self.plume, self.detector = renderer, plume, detector
+        self.lighting: Lighting | None = None
+        self.frames_rendered = 0
+
+    def reset(self) -> None:
+        super().reset()
+        self.lighting = None  # a new episode gets new light at its first frame
+
+    def detect(
+        self, pose: Pose, source_xy_m: tuple[float, float], arena: Arena, rng: np.random.Generator
+    ) -> PlumeBox | None:
+        if self.lighting is None:
+            self.lighting = new_lighting(self.renderer.p, rng)
+        image = self.renderer.render(self.plume.time_s, pose, self.plume, self.lighting, rng)
+        self.frames_rendered += 1
+        return plume_box(self.detector.detect(image), 0, image.shape[1])
+
+
+def rendered_camera(scenario, plume: PuffPlume) -> RenderedCamera:
+    """The rendered camera of the scenario, drawing this plume."""
+    params = scenario.sensors.camera
+    path = model_path(params)
+    detector = load_detector(str(path), path.stat().st_mtime_ns)
+    renderer = CameraRenderer(scenario.arena, scenario.fans, scenario.source_xy_m, params)
+    return RenderedCamera(params, renderer, plume, detector)

@@ -77,7 +77,7 @@ class OslEnv:
         if sensors.camera.mode == "oracle":
             self.camera = CameraOracle(sensors.camera)
         else:  # OpenCV and onnxruntime are imported only for a rendered camera
-            from osl_lite.sim.rendered_camera import rendered_camera
+            from osl_lite.sim.camera_render import rendered_camera
 
             self.camera = rendered_camera(scenario, self.plume)
         # plume sub-steps per control period: the largest dt <= plume.dt_s that divides it
