@@ -145,6 +145,39 @@ def test_results_table3_matches_the_trials_in_its_json():
             assert float(row[9]) == pytest.approx(median, abs=0.0051)
 
 
+# ------------------------------------------------- the docs describe the system as it is
+# how the work was organised is no part of the system: a doc names a model, a dataset or
+# a commit, never the issue, session or (DAgger) round it came from
+HISTORY = re.compile(r"\b(?:issue|session|round)s?[ -]?#?\d+", re.IGNORECASE)
+DESCRIBED_DOCS = ("README.md", *sorted(f"docs/{p.name}" for p in (ROOT / "docs").glob("*.md")))
+DESCRIBED_DOCS += ("models_onnx/README.md",)
+
+
+def history_mentions(text: str, where: str) -> list[str]:
+    """'where:line: the words' for each "issue N", "session N" or "round N" in text."""
+    return [
+        f"{where}:{number}: {match.group(0)}"
+        for number, line in enumerate(text.splitlines(), 1)
+        for match in HISTORY.finditer(line)
+    ]
+
+
+def test_the_docs_name_no_issue_session_or_round():
+    found = [m for rel in DESCRIBED_DOCS for m in history_mentions((ROOT / rel).read_text(), rel)]
+    assert found == [], "\n".join(found)
+
+
+def test_a_history_mention_is_found_in_every_spelling():
+    text = "as issue 11 asks\nSession 8's networks; round-3 data\nissue #23, rounds 1-6\nround (x)"
+    assert history_mentions(text, "d") == [
+        "d:1: issue 11",
+        "d:2: Session 8",
+        "d:2: round-3",
+        "d:3: issue #23",
+        "d:3: rounds 1",
+    ]
+
+
 # ------------------------------------------------------- each check fails on a wrong doc
 def test_a_hand_edited_generated_section_is_stale(check_docs):
     text = (ROOT / "README.md").read_text()
