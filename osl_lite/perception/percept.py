@@ -109,7 +109,7 @@ class Plan:
     | cast_waypoint_xy_m  | the current track-out leg's end                           |
     | bowtie_waypoint_xy_m| the current reacquire leg's end                           |
     | estimate_xy_m       | bayes: the centre of the most probable cell               |
-    | policy_command_xy_mps | a learned policy's C [m/s, world] (planners/learned.py)   |
+    | policy_command_xy_mps | a learned policy's C [m/s, world] (planners/learned.py) |
     """
 
     plume_contact: bool = False

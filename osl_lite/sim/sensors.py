@@ -264,7 +264,7 @@ class CameraParams(Params):
     offset_x_m: float = param(0.073, "m", -1.0, 1.0, "[V] camera joint, Waffle Pi URDF")
     offset_y_m: float = param(-0.011, "m", -1.0, 1.0, "[V] camera joint, Waffle Pi URDF")
     # oracle: the box from geometry and the rates above (fast); rendered: every processed
-    # frame drawn (sim/camera_render.py) and put through the detector (sim/camera_render.py)
+    # frame drawn (sim/camera_render.py) and put through the detector (sim/rendered_camera.py)
     mode: str = param("oracle", "", None, None, "oracle or rendered (--camera)")
     detector_model: str = param("", "", None, None, "rendered: ONNX model, '' = the shipped one")
 
