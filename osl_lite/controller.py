@@ -45,8 +45,11 @@ class Controller:
         self._motion = config.motion
         self._limits = config.limits
         row = method_of(method)
-        self._perception = Perception(config, expert_senses=row.expert_senses)
         self._planner = None if row.planner is None else row.planner(config)
+        # a learned planner whose model reads the detection memory names its rule
+        # (planners/learned.py); Perception computes M with it, once per step
+        memory = getattr(self._planner, "memory", None)
+        self._perception = Perception(config, expert_senses=row.expert_senses, memory=memory)
 
     def reset(self) -> None:
         """Forget everything sensed: as freshly built."""

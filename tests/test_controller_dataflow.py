@@ -76,6 +76,19 @@ def test_a_planner_reads_the_percept_never_the_frame_or_a_sensor(path):
     assert not sensing, sensing
 
 
+def test_odour_events_are_detected_in_perception_only():
+    """A BoutDetector is built in perception/ alone (the experts' bouts, and the detection
+    memory M of a learned method): nowhere above it is the reading read again."""
+    builders = sorted(
+        str(path.relative_to(PACKAGE))
+        for path in PACKAGE.rglob("*.py")
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+        if isinstance(node, ast.Call)
+        and getattr(node.func, "id", getattr(node.func, "attr", None)) == "BoutDetector"
+    )
+    assert builders and all(name.startswith("perception/") for name in builders), builders
+
+
 def test_the_wind_reading_is_converted_in_one_place():
     callers = []
     for path in PACKAGE.rglob("*.py"):

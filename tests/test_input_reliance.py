@@ -73,7 +73,7 @@ class SideFollower(HeadingCopier):
 
     def __init__(self) -> None:
         from osl_lite.config import ControllerConfig
-        from osl_lite.policy.memory import MEMORY_NAMES, MemoryParams
+        from osl_lite.perception.memory import MEMORY_NAMES, MemoryParams
 
         self.memory = MemoryParams.from_config(ControllerConfig())
         self.sidecar = {"state_names": list(STATE_NAMES + MEMORY_NAMES)}

@@ -1,7 +1,8 @@
-"""The detection memory M (policy/memory.py): its rule, its reflections, the contract."""
+"""The detection memory M (perception/memory.py): its rule, its reflections, the contract."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 
@@ -11,16 +12,11 @@ import pytest
 from osl_lite.config import ControllerConfig
 from osl_lite.controller import Controller
 from osl_lite.loop import SimBackend, run_loop
+from osl_lite.perception.memory import MEMORY_NAMES, SINCE_CAP_S, DetectionMemory, MemoryParams
+from osl_lite.perception.percept import Perception
 from osl_lite.planners.learned import PolicyPlanner
 from osl_lite.policy.contract import ContractError
-from osl_lite.policy.memory import (
-    MEMORY_NAMES,
-    SINCE_CAP_S,
-    DetectionMemory,
-    MemoryParams,
-    trial_memory,
-    with_memory,
-)
+from osl_lite.policy.memory import memory_inputs, trial_memory, with_memory
 from osl_lite.policy.runtime import PolicyModel, models_dir
 from osl_lite.policy.state import STATE_NAMES
 from osl_lite.sim.env import OslEnv
@@ -49,23 +45,33 @@ def ramp_trial(ramps: tuple[int, ...], n: int = 120) -> np.ndarray:
     return states
 
 
-def record_moth(scenario_id: str, seed: int, start: int, steps: int, path) -> tuple:
-    """One moth search: (the S the demonstrations' recorder wrote, every step's Percept)."""
+def record_moth(scenario_id: str, seed: int, start: int, steps: int, path, memory=None) -> tuple:
+    """One moth search: (the S the demonstrations' recorder wrote, every step's Percept);
+    with `memory`, each Percept is that of a Perception with the detection memory run on
+    the same frames beside the moth's (so it carries M)."""
     scenario = get_scenario(scenario_id)
     config = controller_config_for(scenario, {})
     recorder = demos.DemoRecorder(str(path), config.motion)
     percepts = []
+    beside = None if memory is None else Perception(config, expert_senses=True, memory=memory)
 
     class Tee:
         def write(self, decision, step_us):
-            percepts.append(decision.percept)
+            if beside is None:
+                percepts.append(decision.percept)
             recorder.write(decision, step_us)
 
         def close(self):
             recorder.close()
 
+    class Moth(Controller):
+        def step(self, frame):
+            if beside is not None:
+                percepts.append(beside.update(frame))
+            return super().step(frame)
+
     backend = SimBackend(OslEnv(scenario), seed=seed, start_index=start)
-    run_loop(Controller(config, "moth"), backend, log=Tee(), max_steps=steps)
+    run_loop(Moth(config, "moth"), backend, log=Tee(), max_steps=steps)
     states = np.loadtxt(path, delimiter=",", usecols=range(1, 9), dtype=np.float32)
     return states, percepts
 
@@ -96,10 +102,10 @@ def test_memory_holds_the_time_place_wind_and_side_of_the_last_bout():
 def test_memory_restarts_on_reset_and_runs_step_by_step_as_on_a_trial():
     states = ramp_trial((20,))
     memory = DetectionMemory(PARAMS)
-    stepped = np.stack([memory.update(s) for s in states])
+    stepped = np.stack([memory.update(*memory_inputs(s)) for s in states])
     assert np.array_equal(stepped, trial_memory(states, PARAMS))
     memory.reset()
-    assert np.array_equal(memory.update(states[40]), [SINCE_CAP_S, 0, 0, 0, 0, 1])
+    assert np.array_equal(memory.update(*memory_inputs(states[40])), [SINCE_CAP_S, 0, 0, 0, 0, 1])
 
 
 def test_the_memory_s_bouts_are_the_moth_s_detection_events(tmp_path):
@@ -133,11 +139,14 @@ def test_a_reflection_flips_the_memory_s_offsets_winds_and_side_and_a_move_keeps
 
 
 def test_the_policy_planner_feeds_the_memory_training_computes(tmp_path):
-    """The run-time path (StateFunction, then DetectionMemory) against the training path
-    (the recorded S, then with_memory) for one expert search."""
+    """The run-time path (Perception's detection_memory beside StateFunction's S) against
+    the training path (the recorded S, then with_memory) for one expert search."""
     from test_policy import RecordingModel
 
-    recorded, percepts = record_moth("trace-table2-v1", 3, 0, 300, tmp_path / "d.csv")
+    recorded, percepts = record_moth(
+        "trace-table2-v1", 3, 0, 300, tmp_path / "d.csv", memory=PARAMS
+    )
+    assert all(p.detection_memory is not None for p in percepts)
     planner = PolicyPlanner(RecordingModel(4, memory=PARAMS))  # type: ignore[arg-type]
     for p in percepts:
         planner.update(p)
@@ -145,6 +154,8 @@ def test_the_policy_planner_feeds_the_memory_training_computes(tmp_path):
     assert fed.shape == (len(recorded), 14)
     assert np.array_equal(fed, with_memory(recorded, PARAMS))
     assert np.any(fed[:, 8] == 0.0)  # a bout happened: M is not its empty value throughout
+    with pytest.raises(ValueError, match="reads M"):  # a Percept without M is refused
+        planner.update(dataclasses.replace(percepts[0], detection_memory=None))
 
 
 # ------------------------------------------------------------------------ the contract

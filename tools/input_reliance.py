@@ -9,7 +9,7 @@ network's heading psi = atan2(C_y, C_x) is compared with the label's on the step
 one. It prints, for the dataset as it is and for each input shuffled, the median absolute
 heading error [deg] and the share of steps more than 60 deg off. An input whose shuffling
 leaves the error where it was is one the network does not use. A model that reads the
-detection memory M (policy/memory.py) has M computed from each trial's S first, and M's
+detection memory M (perception/memory.py) has M computed from each trial's S first, and M's
 inputs shuffled the same way (the LDP offset and the LDP wind each as a pair).
 
 The heading error is what drives the robot: the imitate row heads for psi and cruises at

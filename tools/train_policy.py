@@ -33,8 +33,9 @@ import numpy as np
 
 from osl_lite.config import ControllerConfig
 from osl_lite.outputs import write_json_atomic
+from osl_lite.perception.memory import MemoryParams
 from osl_lite.policy.contract import make_sidecar
-from osl_lite.policy.memory import MemoryParams, with_memory
+from osl_lite.policy.memory import with_memory
 from osl_lite.policy.state import COMMAND_SIZE
 from osl_lite.policy.window import trial_windows
 from osl_lite.training import augment, demos

@@ -5,7 +5,7 @@ lstm-moth (policy/runtime.py: 1 intra-op thread, sequential), batch 1, on z-scor
 windows from a seeded generator; `numpy_fnn_us`, `numpy_lstm_us`: the same networks,
 weights read from the same files, as a numpy forward pass (training/numpy_forward.py), in
 the same run. The network call alone is timed (the z-scoring is the same for both).
-`memory_us`: one step of the detection memory M (policy/memory.py `DetectionMemory.update`,
+`memory_us`: one step of the detection memory M (perception/memory.py `DetectionMemory.update`,
 the moth's bout rule at 10 Hz), which a model that reads M adds to each query, on a seeded
 sequence of states whose reading rises in puffs and decays.
 """
@@ -18,7 +18,8 @@ import numpy as np
 
 from osl_lite.bench.stats import percentiles_us
 from osl_lite.config import ControllerConfig
-from osl_lite.policy.memory import DetectionMemory, MemoryParams
+from osl_lite.perception.memory import DetectionMemory, MemoryParams
+from osl_lite.policy.memory import memory_inputs
 from osl_lite.policy.runtime import PolicyModel, models_dir
 from osl_lite.training.numpy_forward import NumpyPolicy
 
@@ -26,7 +27,7 @@ POLICY_QUERIES = 5_000  # per network and runner; the first 100 warm up and are 
 WARM_UP = 100
 
 
-def _time_calls(call, inputs: np.ndarray) -> list[int]:
+def _time_calls(call, inputs) -> list[int]:
     samples = []
     for index, z in enumerate(inputs):
         began = time.perf_counter_ns()
@@ -58,7 +59,8 @@ def bench_policy(queries: int = POLICY_QUERIES) -> dict:
         results[f"{arch}_us"] = percentiles_us(ort_ns)
         results[f"numpy_{arch}_us"] = percentiles_us(numpy_ns)
     memory = DetectionMemory(MemoryParams.from_config(ControllerConfig()))
-    results["memory_us"] = percentiles_us(_time_calls(memory.update, _puff_states(queries, rng)))
+    inputs = [memory_inputs(state) for state in _puff_states(queries, rng)]
+    results["memory_us"] = percentiles_us(_time_calls(lambda m: memory.update(*m), inputs))
     return results
 
 

@@ -34,6 +34,13 @@ they read, computed here and nowhere else; for the other methods these fields ke
 |                     | ground velocity (ground_wind.py); None before a sample         |
 | air_downwind_rad    | its direction atan2(u_y, u_x); None before a sample, still air |
 
+A method whose model reads the detection memory M (the learned moth methods; the rule in
+the model's sidecar, `Perception(memory=...)`) also gets `detection_memory`: this step's M
+(memory.py: the time since the last bout, the offset from and the wind at the last
+detection point, the counter-turning side), computed from S's components as S holds them
+(float32; t since the first step after reset), so it equals M of the same trial's
+recorded S in training. None for every other method.
+
 `odour_hit` is always the level detector's output (threshold.py), `odour_bout` always the
 bout detector's: one meaning per field, whatever the method. The planners of the experts
 add four facts of their own in their Plan (plume_contact, plume_lost, plume_reacquire,
@@ -53,7 +60,7 @@ here.
 
 Cost: this runs at 10 Hz on a Raspberry Pi; per step it is plain float arithmetic. numpy
 is touched only when a new scan arrives (the five beams; with the expert senses, the
-collision guard too).
+collision guard too) and, with the detection memory, for M's six float32 values a step.
 """
 
 from __future__ import annotations
@@ -61,10 +68,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from osl_lite.config import ControllerConfig
 from osl_lite.perception.bout import BoutDetector, slope_noise_cps
 from osl_lite.perception.ground_wind import GroundWind
 from osl_lite.perception.lidar import NO_RETURNS, BeamReader, Beams
+from osl_lite.perception.memory import DetectionMemory, MemoryParams, MemoryValue
 from osl_lite.perception.path_guard import PathGuard
 from osl_lite.perception.threshold import make_detector
 from osl_lite.types import PlumeBox, Pose, SensorFrame
@@ -157,6 +167,7 @@ class Percept:
     odour_slope_cps: float = 0.0
     air_velocity_xy_mps: tuple[float, float] | None = None
     air_downwind_rad: float | None = None
+    detection_memory: MemoryValue | None = None  # M (module docstring)
 
 
 def flags_of(percept: Percept, plan: Plan) -> Flags:
@@ -203,9 +214,15 @@ class ExpertSenses:
 class Perception:
     """Holds the state between frames; `update(frame)` gives this step's Percept.
 
-    `expert_senses` adds the fields 000's experts read (module docstring)."""
+    `expert_senses` adds the fields 000's experts read, `memory` the detection memory M
+    computed by that rule (module docstring)."""
 
-    def __init__(self, config: ControllerConfig, expert_senses: bool = False) -> None:
+    def __init__(
+        self,
+        config: ControllerConfig,
+        expert_senses: bool = False,
+        memory: MemoryParams | None = None,
+    ) -> None:
         self._detector = make_detector(config.threshold)
         self._beam_reader = BeamReader(
             config.obstacle.beam_halfwidth_deg, config.obstacle.front_halfwidth_deg
@@ -226,6 +243,7 @@ class Perception:
         )
         self._radius_sq_m2 = declare.radius_m * declare.radius_m
         self._expert = ExpertSenses(config) if expert_senses else None
+        self._memory = None if memory is None else DetectionMemory(memory)
         self.reset()
 
     def reset(self) -> None:
@@ -241,6 +259,9 @@ class Perception:
         self._last_hit_t_s = -math.inf
         if self._expert is not None:
             self._expert.reset()
+        if self._memory is not None:
+            self._memory.reset()
+        self._first_t_s: float | None = None  # S's t counts from the first step after reset
 
     def update(self, frame: SensorFrame) -> Percept:
         t_s = frame.t_s
@@ -301,6 +322,22 @@ class Perception:
             air_velocity_xy_mps = expert.air.velocity_mps
             air_downwind_rad = expert.air.downwind_rad
 
+        detection_memory: MemoryValue | None = None
+        if self._memory is not None:
+            if self._first_t_s is None:
+                self._first_t_s = t_s
+            ux_mps, uy_mps = (0.0, 0.0) if air_velocity_xy_mps is None else air_velocity_xy_mps
+            f32 = np.float32  # S's components as S holds them (policy/state.py)
+            m = self._memory.update(
+                f32(t_s - self._first_t_s),
+                f32(float(frame.mq3_adc)),
+                f32(pose.x_m),
+                f32(pose.y_m),
+                f32(ux_mps),
+                f32(uy_mps),
+            )
+            detection_memory = MemoryValue(*(float(value) for value in m))
+
         plume_age_s = t_s - self._box_t_s
         return Percept(
             t_s=t_s,
@@ -327,4 +364,5 @@ class Perception:
             odour_slope_cps=odour_slope_cps,
             air_velocity_xy_mps=air_velocity_xy_mps,
             air_downwind_rad=air_downwind_rad,
+            detection_memory=detection_memory,
         )

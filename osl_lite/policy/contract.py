@@ -12,7 +12,7 @@
 |                 | the number of state_names (8, or 14 with M)                       |
 | output          | {name, shape, dtype}: shape [1, 2]                                |
 | state_names     | S, in order (policy/state.py STATE_NAMES), with t_definition; or  |
-|                 | S then the detection memory M (policy/memory.py MEMORY_NAMES)     |
+|                 | S then the detection memory M (perception/memory.py MEMORY_NAMES)     |
 | memory          | with M only: the bout rule M is computed with (MemoryParams)      |
 | command_names   | C, in order, and output_meaning                                   |
 | normalisation   | state_mean, state_std (8 each), command_mean, command_std (2 each)|
@@ -34,7 +34,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from osl_lite.policy.memory import MEMORY_NAMES, MemoryParams
+from osl_lite.perception.memory import MEMORY_NAMES, MemoryParams
 from osl_lite.policy.onnx_ops import OnnxParseError, read_ops
 from osl_lite.policy.state import (
     COMMAND_NAMES,

@@ -1,142 +1,22 @@
-"""The detection memory M: what the moth remembers that 000's S does not hold.
-
-The moth's command (planners/moth.py) depends on its last detection: the time since it
-(contact while t_k - t_last <= lambda), the last detection point LDP and the wind there
-(the casts and bow-ties are laid out about the LDP, across phi_last), and the side s its
-counter-turning is on (flipped on each rising edge of d_k). 000's S = (t, u, rho, p, v)
-holds none of these; an FNN reads one S and an LSTM four (0.4 s), while the MQ-3's reading
-stays up for tens of seconds after a puff (perception/bout.py), so rho alone does not say
-when the last detection was. M is computed from the sequence of S alone, by the moth's own
-detection rule, so a network given (S, M) sees what the expert decided on
-(docs/departures.md, "The detection memory"):
-
-| M            | unit | from the states S_0 .. S_k of the trial so far                        |
-|--------------|------|-----------------------------------------------------------------------|
-| since_bout_s | s    | t_k - t_last, t_last the t of the last step with d = 1; capped at     |
-|              |      | SINCE_CAP_S, and SINCE_CAP_S before the first                         |
-| ldp_dx_m     | m    | x_k - x_LDP, the LDP the position of the last step with d = 1 (the    |
-|              |      | first step's position before the first)                               |
-| ldp_dy_m     | m    | y_k - y_LDP                                                           |
-| ldp_ux_mps   | m/s  | u_x of S at the last step with d = 1 (0 before the first)             |
-| ldp_uy_mps   | m/s  | u_y there                                                             |
-| side         | 1    | s: +1 at reset, times -1 on each rising edge of d                     |
-
-d_k is the bout of perception/bout.py (the moth's d_k) run on S's (t, rho), with the
-window and threshold the sidecar records (`MemoryParams`), so the dataset and the robot
-compute M alike: `trial_memory` for a recorded trial, `DetectionMemory.update` step by
-step at run time (planners/learned.py), the same code. M depends on positions only through
-differences, so a translation of x and y leaves it unchanged; a reflection flips
-ldp_dx/ldp_ux (about x = x_c), ldp_dy/ldp_uy (about y = y_c) and, for one reflection
-alone, the side (training/augment.py).
-"""
+"""The detection memory M of a recorded trial (perception/memory.py computes it step by
+step at run time): the same `DetectionMemory`, fed S's columns in order, so a dataset's M
+is what the robot's Perception gives on the same states."""
 
 from __future__ import annotations
 
-import math
-from dataclasses import asdict, dataclass
-from typing import Any
-
 import numpy as np
 
-from osl_lite.config import ControllerConfig
-from osl_lite.perception.bout import BoutDetector, slope_noise_cps
+from osl_lite.perception.memory import MEMORY_SIZE, DetectionMemory, MemoryParams
 from osl_lite.policy.state import STATE_NAMES
 
-MEMORY_NAMES: tuple[str, ...] = (
-    "since_bout_s",
-    "ldp_dx_m",
-    "ldp_dy_m",
-    "ldp_ux_mps",
-    "ldp_uy_mps",
-    "side",
+_COLUMNS = tuple(
+    STATE_NAMES.index(name) for name in ("t_s", "rho_adc", "x_m", "y_m", "ux_mps", "uy_mps")
 )
-MEMORY_SIZE = len(MEMORY_NAMES)
-SINCE_CAP_S = 60.0  # longer than a cast and a bow-tie together at 0.1 m/s [G]
-
-_T, _RHO = STATE_NAMES.index("t_s"), STATE_NAMES.index("rho_adc")
-_X, _Y = STATE_NAMES.index("x_m"), STATE_NAMES.index("y_m")
-_UX, _UY = STATE_NAMES.index("ux_mps"), STATE_NAMES.index("uy_mps")
 
 
-@dataclass(frozen=True)
-class MemoryParams:
-    """The bout rule M is computed with; recorded in the model's sidecar."""
-
-    bout_window_s: float
-    bout_threshold_cps: float
-    period_s: float
-    since_cap_s: float = SINCE_CAP_S
-
-    @classmethod
-    def from_config(cls, config: ControllerConfig) -> MemoryParams:
-        """The moth's own rule (perception/percept.py ExpertSenses): g_th = kappa sigma_slope."""
-        moth = config.moth
-        period_s = 1.0 / config.loop.rate_hz
-        threshold_cps = moth.bout_kappa * slope_noise_cps(
-            moth.bout_noise_adc, moth.bout_window_s, period_s
-        )
-        return cls(moth.bout_window_s, threshold_cps, period_s)
-
-    @classmethod
-    def from_dict(cls, data: Any) -> MemoryParams:
-        """From a sidecar's "memory" object; ValueError (one line) if it is malformed."""
-        names = tuple(cls.__dataclass_fields__)
-        if not isinstance(data, dict) or set(data) != set(names):
-            raise ValueError(f"memory must be an object with exactly {list(names)}, got {data!r}")
-        values = [data[name] for name in names]
-        if not all(
-            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0
-            for v in values
-        ):
-            raise ValueError(f"memory's values must be finite numbers > 0, got {data!r}")
-        return cls(*(float(v) for v in values))
-
-    def to_dict(self) -> dict[str, float]:
-        return asdict(self)
-
-
-class DetectionMemory:
-    """M of each step from its S; `reset()` with the controller (a trial starts afresh)."""
-
-    def __init__(self, params: MemoryParams) -> None:
-        self.params = params
-        capacity = math.ceil(params.bout_window_s / params.period_s) + 2
-        self._bouts = BoutDetector(params.bout_window_s, params.bout_threshold_cps, capacity)
-        self.reset()
-
-    def reset(self) -> None:
-        self._bouts.reset()
-        self._t_last_s = -math.inf
-        self._ldp_xy_m: tuple[float, float] | None = None
-        self._ldp_u_mps = (0.0, 0.0)
-        self._side = 1.0
-        self._prev_bout = False
-
-    def update(self, state: np.ndarray) -> np.ndarray:
-        """This step's M (float32, MEMORY_NAMES order) from this step's S."""
-        t_s, x_m, y_m = float(state[_T]), float(state[_X]), float(state[_Y])
-        bout = self._bouts.update(t_s, float(state[_RHO]))
-        if self._ldp_xy_m is None:
-            self._ldp_xy_m = (x_m, y_m)
-        if bout:
-            if not self._prev_bout:
-                self._side = -self._side  # s <- -s on a rising edge (counter-turning)
-            self._t_last_s = t_s
-            self._ldp_xy_m = (x_m, y_m)
-            self._ldp_u_mps = (float(state[_UX]), float(state[_UY]))
-        self._prev_bout = bout
-        since_s = min(t_s - self._t_last_s, self.params.since_cap_s)
-        return np.array(
-            (
-                since_s,
-                x_m - self._ldp_xy_m[0],
-                y_m - self._ldp_xy_m[1],
-                self._ldp_u_mps[0],
-                self._ldp_u_mps[1],
-                self._side,
-            ),
-            dtype=np.float32,
-        )
+def memory_inputs(state: np.ndarray) -> tuple[np.float32, ...]:
+    """The S components `DetectionMemory.update` reads, in its order: t, rho, x, y, u."""
+    return tuple(state[column] for column in _COLUMNS)
 
 
 def trial_memory(states: np.ndarray, params: MemoryParams) -> np.ndarray:
@@ -144,7 +24,7 @@ def trial_memory(states: np.ndarray, params: MemoryParams) -> np.ndarray:
     memory = DetectionMemory(params)
     out = np.empty((len(states), MEMORY_SIZE), dtype=np.float32)
     for i, state in enumerate(states):
-        out[i] = memory.update(state)
+        out[i] = memory.update(*memory_inputs(state))
     return out
 
 

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from osl_lite.perception.memory import MemoryParams
 from osl_lite.policy.contract import (
     ContractError,
     check_ops,
@@ -25,7 +26,6 @@ from osl_lite.policy.contract import (
     memory_params,
     read_sidecar,
 )
-from osl_lite.policy.memory import MemoryParams
 from osl_lite.shipped_models import shipped_models_dir
 
 MODELS_DIR_ENV = "OSL_LITE_MODELS_DIR"  # where a robot keeps models_onnx/, if not the checkout
@@ -60,7 +60,7 @@ class PolicyModel:
     sidecar: dict[str, Any]
     session: Any
     window_length: int
-    memory: MemoryParams | None  # the rule of M for a model that reads it (policy/memory.py)
+    memory: MemoryParams | None  # the rule of M for a model that reads it (perception/memory.py)
 
     @classmethod
     def load(cls, path: Path) -> PolicyModel:

@@ -12,7 +12,7 @@ x = x_c (x_c = (x_min + x_max) / 2):
     x' = 2 x_c - x,   u_x' = -u_x,   v_x' = -v_x,   C_x' = -C_x     (y: the same on y)
 
 and t, rho and the other components unchanged. With the detection memory M beside S
-(policy/memory.py), its LDP offset and LDP wind reflect as the position and wind do
+(perception/memory.py), its LDP offset and LDP wind reflect as the position and wind do
 (ldp_dx' = -ldp_dx, ldp_ux' = -ldp_ux; y the same), and one reflection alone turns the
 counter-turning the other way (side' = -side; both together are a rotation, which keeps
 it). This is a demonstration of the expert in
@@ -47,7 +47,7 @@ import math
 
 import numpy as np
 
-from osl_lite.policy.memory import MEMORY_NAMES
+from osl_lite.perception.memory import MEMORY_NAMES
 from osl_lite.policy.state import COMMAND_NAMES, STATE_NAMES
 from osl_lite.sim.scenarios import SCENARIOS, Scenario
 
