@@ -12,7 +12,7 @@
 |                 | the number of state_names (8, or 14 with M)                       |
 | output          | {name, shape, dtype}: shape [1, 2]                                |
 | state_names     | S, in order (policy/state.py STATE_NAMES), with t_definition; or  |
-|                 | S then the detection memory M (perception/memory.py MEMORY_NAMES)     |
+|                 | S then the detection memory M (perception/memory.py MEMORY_NAMES) |
 | memory          | with M only: the bout rule M is computed with (MemoryParams)      |
 | command_names   | C, in order, and output_meaning                                   |
 | normalisation   | state_mean, state_std (8 each), command_mean, command_std (2 each)|

@@ -16,7 +16,7 @@ from osl_lite.policy.state import STATE_SIZE
 
 class StateWindow:
     """The last `length` states of a trial, oldest first, as one (length, width) array
-    (width 8 for S, 14 for S and the detection memory M, policy/memory.py)."""
+    (width 8 for S, 14 for S and the detection memory M, perception/memory.py)."""
 
     def __init__(self, length: int, width: int = STATE_SIZE) -> None:
         if length < 1:
