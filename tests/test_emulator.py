@@ -180,7 +180,8 @@ def test_a_slow_host_is_never_overtaken_on_simulated_time():
         try:
             board = SensorBoardLink(board_port, emulator.clock)
             master = DxlMaster(opencr_port, clock=emulator.clock)
-            board.wait_hello(3.0)
+            board.wait_hello(3.0)  # samples that came while it waited are skipped: not counted
+            skipped = board.skipped_samples
             arrivals_s = []
             for _ in range(4):
                 assert board.wait(emulator.clock() + 1.0) is not None
@@ -189,7 +190,7 @@ def test_a_slow_host_is_never_overtaken_on_simulated_time():
                 time.sleep(0.08)  # a long controller step on a loaded machine
                 assert emulator.steps == steps, "the emulator stepped while the host computed"
                 master.send(opencr.velocity_packet(Command(0.0, 0.0)), opencr.OPENCR_ID)
-            assert board.skipped_samples == 0
+            assert board.skipped_samples == skipped  # one sample per answer, none skipped
             assert [round(b - a, 6) for a, b in itertools.pairwise(arrivals_s)] == [0.1] * 3
             assert board.wait(emulator.clock() + 1.0) is not None  # the last answer's
             emulator.pause_sensors = True

@@ -13,9 +13,11 @@ When the host is waiting is said by the host, never guessed from the wall clock.
 of its reads looks at the clock first and, when it waited its whole read timeout and got
 no byte, says so (`host_waited()`, from hw/transport.py `read_came_empty`). Each time the
 emulator writes to or reads from the host it calls `clear_waits()`, which starts a new
-epoch. A report counts only if its thread last looked at the clock in the current epoch:
-then the read began after everything the emulator had sent, and still found nothing, so
-the host is truly waiting. A report that a busy machine delayed past the emulator's next
+epoch. A report counts only if its thread last looked at the clock in the current epoch,
+and only once SETTLE_WALL_S of wall time has passed since the epoch began: then the read
+began after everything the emulator had sent had had time to cross the pty (a pty hands
+written bytes to the reader through a kernel work queue, late on a busy machine), and
+still found nothing, so the host is truly waiting. A report that a busy machine delayed past the emulator's next
 write is stale and ignored, and a host that is merely slow (a loaded machine, a long
 controller step) is never overtaken, however long it takes. A test thread that waits for
 simulated time with no host running reports the same way (tests/emulator_harness.py).
@@ -24,6 +26,11 @@ simulated time with no host running reports the same way (tests/emulator_harness
 from __future__ import annotations
 
 import threading
+import time
+
+# wall time after the emulator's last write before an empty read says the host waits:
+# room for the bytes to cross the pty on a loaded machine [s]
+SETTLE_WALL_S = 0.02
 
 
 class SimulatedClock:
@@ -34,6 +41,7 @@ class SimulatedClock:
         self._lock = threading.Lock()
         self._epoch = 0  # clear_waits() calls so far
         self._waiting = False  # a report of the current epoch came
+        self._epoch_began_s = time.monotonic()  # wall time of the last clear_waits()
         self._seen = threading.local()  # .epoch: the epoch this thread last looked in
 
     def __call__(self) -> float:
@@ -45,9 +53,11 @@ class SimulatedClock:
 
     def host_waited(self) -> None:
         """This thread looked at the clock, then read for a whole read timeout and got
-        nothing; counted only if the emulator sent nothing since it looked."""
+        nothing; counted only if the emulator sent nothing since it looked, and its last
+        write is SETTLE_WALL_S old."""
         with self._lock:
-            if getattr(self._seen, "epoch", None) == self._epoch:
+            settled = time.monotonic() - self._epoch_began_s >= SETTLE_WALL_S
+            if settled and getattr(self._seen, "epoch", None) == self._epoch:
                 self._waiting = True
 
     def clear_waits(self) -> None:
@@ -55,6 +65,7 @@ class SimulatedClock:
         with self._lock:
             self._epoch += 1
             self._waiting = False
+            self._epoch_began_s = time.monotonic()
 
     def host_is_waiting(self) -> bool:
         """A report of the current epoch came: the host waits for something not sent."""
