@@ -15,10 +15,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from osl_lite.geometry import Polygon
 from osl_lite.params import ConfigError
+
+if TYPE_CHECKING:
+    from osl_lite.sim.polygon_arena import PolygonArena
 
 OUTSIDE = -2  # region code: on or beyond the walls
 FREE = -1  # region code: free space; a code k >= 0 means inside box k
@@ -163,6 +168,44 @@ class Arena:
                 return True
         return False
 
+    def disc_free(self, x: np.ndarray, y: np.ndarray, radius_m: float) -> np.ndarray:
+        """True where a disc of `radius_m` centred at (x, y) touches no wall and no box."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        free = (
+            (x - radius_m > self.x_min_m)
+            & (x + radius_m < self.x_max_m)
+            & (y - radius_m > self.y_min_m)
+            & (y + radius_m < self.y_max_m)
+        )
+        for x0, x1, y0, y1 in self.box_bounds.tolist():
+            # the box's nearest point to the centre: clamp the centre into the box
+            dx = x - np.clip(x, x0, x1)
+            dy = y - np.clip(y, y0, y1)
+            free &= dx * dx + dy * dy >= radius_m * radius_m
+        return free
+
+    # ----------------------------------------------------------------- as polygons
+    def wall_polygon(self) -> Polygon:
+        """The walls' rectangle as a polygon."""
+        return Polygon.rectangle(self.x_min_m, self.x_max_m, self.y_min_m, self.y_max_m)
+
+    def obstacle_polygons(self) -> tuple[Polygon, ...]:
+        """Each box as a polygon."""
+        return tuple(
+            Polygon.rectangle(b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m) for b in self.boxes
+        )
+
+    @staticmethod
+    def from_polygons(walls: Polygon, obstacles: tuple[Polygon, ...] = ()) -> Arena | PolygonArena:
+        """The arena of these polygons: this rectangle class where every one is an axis-aligned
+        rectangle (its fast queries), else a `PolygonArena`."""
+        from osl_lite.sim.polygon_arena import PolygonArena  # it builds on this module
+
+        if walls.is_axis_aligned_rectangle and all(o.is_axis_aligned_rectangle for o in obstacles):
+            return Arena(*walls.bounds_m, boxes=tuple(Box(*o.bounds_m) for o in obstacles))
+        return PolygonArena(walls, tuple(obstacles))
+
     # ----------------------------------------------------------------- line queries
     def segment_clear(self, x0: float, y0: float, x1: float, y1: float) -> bool:
         """True when the segment (x0, y0)-(x1, y1) crosses no box interior (line of sight).
@@ -224,6 +267,56 @@ class Arena:
             dist = np.fmin(dist, hits.min(axis=0))
         dist[~(dist <= max_range_m)] = np.inf
         return dist
+
+    # ----------------------------------------------------------------- puffs
+    def keep_out(
+        self, x: np.ndarray, y: np.ndarray, dx: np.ndarray, dy: np.ndarray, code: np.ndarray
+    ) -> None:
+        """Correct, in place, the puffs that the move (dx, dy) took from free space into a box.
+
+        `code` holds each puff's region code (`region_code`) after the move and is
+        updated for the corrected positions. For a puff that entered a box, the face it
+        crossed is the one with the later slab entry time, t = (face - p_old) / d on each axis
+        (the axis already inside its slab has t <= 0). The move is undone on that face's
+        normal axis, and the blocked normal displacement is added along the face, towards the
+        face's nearer edge (copysign(a, b) = |a| with the sign of b):
+
+            crossed an x face:  x = x_old,  y = y_new + copysign(dx, y_old - y_mid)
+            crossed a y face:   y = y_old,  x = x_new + copysign(dy, x_old - x_mid)
+
+        A puff still inside a box after that stays at its old position.
+        """
+        if not self.boxes:
+            return
+        blocked = np.flatnonzero(code >= 0)
+        if blocked.size == 0:
+            return
+        # Few puffs are blocked in a step (typically ~1 % of them): scalar code is cheaper
+        # than two dozen array operations on a handful of elements.
+        boxes = self.box_bounds.tolist()
+        for i, k, ex, ey, mx, my in zip(
+            blocked.tolist(),
+            code[blocked].tolist(),
+            x[blocked].tolist(),
+            y[blocked].tolist(),
+            dx[blocked].tolist(),
+            dy[blocked].tolist(),
+        ):
+            ox, oy = ex - mx, ey - my
+            x0, x1, y0, y1 = boxes[k]
+            # entry time through the face ahead on each axis: t = (face - p_old) / d
+            tx = ((x0 if mx > 0.0 else x1) - ox) / mx if mx != 0.0 else -math.inf
+            ty = ((y0 if my > 0.0 else y1) - oy) / my if my != 0.0 else -math.inf
+            if tx >= ty:
+                rx, ry = ox, ey + math.copysign(mx, oy - 0.5 * (y0 + y1))
+            else:
+                rx, ry = ex + math.copysign(my, ox - 0.5 * (x0 + x1)), oy
+            new_code = self.region_code_at(rx, ry)
+            if new_code >= 0:
+                rx, ry, new_code = ox, oy, FREE
+            x[i] = rx
+            y[i] = ry
+            code[i] = new_code
 
 
 def _as_box(value: object) -> Box:

@@ -134,8 +134,7 @@ class PuffPlume:
             # reflection at the floor z = 0
             np.abs(z, out=z)
             code = arena.region_code(x, y)
-            if arena.boxes:
-                _keep_out_of_boxes(arena, x, y, move[0], move[1], code)
+            arena.keep_out(x, y, move[0], move[1], code)
             # r^2 += gamma dt
             s[_R2] += p.growth_m2ps * dt_s
             keep = code == FREE
@@ -270,51 +269,3 @@ class PuffPlume:
             ]
         )
         return out.reshape(x.shape)
-
-
-def _keep_out_of_boxes(
-    arena: Arena, x: np.ndarray, y: np.ndarray, dx: np.ndarray, dy: np.ndarray, code: np.ndarray
-) -> None:
-    """Correct, in place, the puffs that the move (dx, dy) took from free space into a box.
-
-    `code` holds each puff's region code (arena.region_code) after the move and is
-    updated for the corrected positions. For a puff that entered a box, the face it
-    crossed is the one with the later slab entry time, t = (face - p_old) / d on each axis
-    (the axis already inside its slab has t <= 0). The move is undone on that face's
-    normal axis, and the blocked normal displacement is added along the face, towards the
-    face's nearer edge (copysign(a, b) = |a| with the sign of b):
-
-        crossed an x face:  x = x_old,  y = y_new + copysign(dx, y_old - y_mid)
-        crossed a y face:   y = y_old,  x = x_new + copysign(dy, x_old - x_mid)
-
-    A puff still inside a box after that stays at its old position.
-    """
-    blocked = np.flatnonzero(code >= 0)
-    if blocked.size == 0:
-        return
-    # Few puffs are blocked in a step (typically ~1 % of them): scalar code is cheaper
-    # than two dozen array operations on a handful of elements.
-    boxes = arena.box_bounds.tolist()
-    for i, k, ex, ey, mx, my in zip(
-        blocked.tolist(),
-        code[blocked].tolist(),
-        x[blocked].tolist(),
-        y[blocked].tolist(),
-        dx[blocked].tolist(),
-        dy[blocked].tolist(),
-    ):
-        ox, oy = ex - mx, ey - my
-        x0, x1, y0, y1 = boxes[k]
-        # entry time through the face ahead on each axis: t = (face - p_old) / d
-        tx = ((x0 if mx > 0.0 else x1) - ox) / mx if mx != 0.0 else -math.inf
-        ty = ((y0 if my > 0.0 else y1) - oy) / my if my != 0.0 else -math.inf
-        if tx >= ty:
-            rx, ry = ox, ey + math.copysign(mx, oy - 0.5 * (y0 + y1))
-        else:
-            rx, ry = ex + math.copysign(my, ox - 0.5 * (x0 + x1)), oy
-        new_code = arena.region_code_at(rx, ry)
-        if new_code >= 0:
-            rx, ry, new_code = ox, oy, FREE
-        x[i] = rx
-        y[i] = ry
-        code[i] = new_code

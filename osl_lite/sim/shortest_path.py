@@ -45,20 +45,7 @@ class NoPath(ValueError):
 
 def disc_free(arena: Arena, x: np.ndarray, y: np.ndarray, radius_m: float) -> np.ndarray:
     """True where a disc of `radius_m` centred at (x, y) touches no wall and no box."""
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    free = (
-        (x - radius_m > arena.x_min_m)
-        & (x + radius_m < arena.x_max_m)
-        & (y - radius_m > arena.y_min_m)
-        & (y + radius_m < arena.y_max_m)
-    )
-    for x0, x1, y0, y1 in arena.box_bounds.tolist():
-        # the box's nearest point to the centre: clamp the centre into the box
-        dx = x - np.clip(x, x0, x1)
-        dy = y - np.clip(y, y0, y1)
-        free &= dx * dx + dy * dy >= radius_m * radius_m
-    return free
+    return arena.disc_free(x, y, radius_m)
 
 
 def _segment_free(arena: Arena, a: tuple[float, float], b: tuple[float, float], r: float) -> bool:

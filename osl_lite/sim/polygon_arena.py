@@ -1,0 +1,236 @@
+"""A polygon arena: walls and obstacles of any shape and orientation, and its geometry queries.
+
+The queries are those of the rectangle `Arena` (sim/arena.py), with the same conventions
+(free = strictly inside the walls and not strictly inside an obstacle; `cast_rays` to the
+first wall or obstacle edge, +inf beyond `max_range_m`), so the robot, the sensors, the
+camera and the plume run on either. `x_min_m .. y_max_m` are the walls' bounding box: the
+extent that grids over the arena (meander, Bayesian map, pictures) cover.
+
+Many puffs ask for their region every step; a point-in-polygon test for each would be the
+simulator's slowest part. `region_code` looks the point up in a raster of `RASTER_M` cells
+that each hold their one region's code, or MIXED where a wall or obstacle edge passes
+through the cell; only points in MIXED cells get the exact test (`region_code_exact`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from osl_lite.geometry import Polygon, cast_rays_to_segments, polygon_from_value
+from osl_lite.params import ConfigError
+from osl_lite.sim.arena import FREE, OUTSIDE
+
+RASTER_M = 0.02  # raster cell of the region look-up [m] [G]: ~100 k cells for a lab room
+MIXED = -3  # raster code: an edge crosses the cell, ask the polygons
+
+
+@dataclass(frozen=True)
+class PolygonArena:
+    """Walls (one polygon) and obstacles (polygons inside them), map frame [m]."""
+
+    walls: Polygon
+    obstacles: tuple[Polygon, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "walls", polygon_from_value(self.walls, "walls"))
+        obstacles = tuple(
+            polygon_from_value(o, f"obstacles[{i}]") for i, o in enumerate(self.obstacles)
+        )
+        object.__setattr__(self, "obstacles", obstacles)
+        for i, o in enumerate(obstacles):
+            v = np.array(o.vertices_m)
+            inside = self.walls.contains(v[:, 0], v[:, 1]) | (
+                self.walls.boundary_distance_m(v[:, 0], v[:, 1]) <= 1e-9
+            )
+            if not inside.all():
+                raise ConfigError(f"obstacles[{i}] is not inside the walls")
+
+    # ----------------------------------------------------------------- the Arena interface
+    @property
+    def x_min_m(self) -> float:
+        return self.walls.bounds_m[0]
+
+    @property
+    def x_max_m(self) -> float:
+        return self.walls.bounds_m[1]
+
+    @property
+    def y_min_m(self) -> float:
+        return self.walls.bounds_m[2]
+
+    @property
+    def y_max_m(self) -> float:
+        return self.walls.bounds_m[3]
+
+    @property
+    def boxes(self) -> tuple[()]:
+        """No axis-aligned boxes: every obstacle is a polygon (`obstacles`)."""
+        return ()
+
+    def wall_polygon(self) -> Polygon:
+        return self.walls
+
+    def obstacle_polygons(self) -> tuple[Polygon, ...]:
+        return self.obstacles
+
+    @cached_property
+    def segments(self) -> np.ndarray:
+        """(K, 4) [x0, y0, x1, y1]: every wall edge, then every obstacle edge; read-only."""
+        segs = np.concatenate([self.walls.edges] + [o.edges for o in self.obstacles])
+        segs.setflags(write=False)
+        return segs
+
+    # ----------------------------------------------------------------- point queries
+    def region_code_exact(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Per point: OUTSIDE (-2), FREE (-1) or k >= 0 inside obstacle k, by the polygons."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        code = np.where(self.walls.contains(x, y), FREE, OUTSIDE).astype(np.int16)
+        for k, o in enumerate(self.obstacles):
+            code[(code == FREE) & o.contains(x, y)] = k
+        return code
+
+    @cached_property
+    def _raster(self) -> tuple[float, float, int, int, np.ndarray]:
+        """(x0, y0, nx, ny, codes (nx, ny)): the region of each RASTER_M cell, or MIXED."""
+        x0, x1, y0, y1 = self.walls.bounds_m
+        nx = math.ceil((x1 - x0) / RASTER_M) + 1
+        ny = math.ceil((y1 - y0) / RASTER_M) + 1
+        cx = x0 + (np.arange(nx) + 0.5) * RASTER_M
+        cy = y0 + (np.arange(ny) + 0.5) * RASTER_M
+        gx, gy = np.meshgrid(cx, cy, indexing="ij")
+        codes = self.region_code_exact(gx, gy)
+        # a cell is one region when no edge comes within half its diagonal of its centre
+        reach = 0.5 * math.sqrt(2.0) * RASTER_M * (1.0 + 1e-6)
+        for poly in (self.walls, *self.obstacles):
+            codes[poly.boundary_distance_m(gx, gy) <= reach] = MIXED
+        codes.setflags(write=False)
+        return x0, y0, nx, ny, codes
+
+    def region_code(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """`region_code_exact`, through the raster (the same codes: tested)."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        x0, y0, nx, ny, codes = self._raster
+        ix = np.floor((x - x0) / RASTER_M)
+        iy = np.floor((y - y0) / RASTER_M)
+        in_raster = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+        out = np.full(x.shape, OUTSIDE, dtype=np.int16)
+        out[in_raster] = codes[ix[in_raster].astype(np.intp), iy[in_raster].astype(np.intp)]
+        mixed = out == MIXED
+        if mixed.any():
+            out[mixed] = self.region_code_exact(x[mixed], y[mixed])
+        return out
+
+    def region_code_at(self, x: float, y: float) -> int:
+        """`region_code` of one point."""
+        return int(self.region_code(np.array([x]), np.array([y]))[0])
+
+    def inside_walls(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """True where (x, y) lies strictly inside the walls."""
+        return self.walls.contains(x, y)
+
+    def inside_box(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """True where (x, y) lies strictly inside any obstacle (the rectangle arena's name)."""
+        inside = np.zeros(np.shape(x), dtype=bool)
+        for o in self.obstacles:
+            inside |= o.contains(x, y)
+        return inside
+
+    def inside_obstacle(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """True where (x, y) is not free: inside an obstacle, or on/outside the walls."""
+        return ~self.inside_walls(x, y) | self.inside_box(x, y)
+
+    def disc_collides(self, x: float, y: float, radius_m: float) -> bool:
+        """True when a disc of `radius_m` at (x, y) touches a wall or overlaps an obstacle."""
+        if not self.walls.contains_point(x, y) or float(self.walls.boundary_distance_m(x, y)) <= (
+            radius_m
+        ):
+            return True
+        return any(o.disc_touches(x, y, radius_m) for o in self.obstacles)
+
+    def disc_free(self, x: np.ndarray, y: np.ndarray, radius_m: float) -> np.ndarray:
+        """True where a disc of `radius_m` at (x, y) touches no wall and no obstacle."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        free = self.walls.contains(x, y) & (self.walls.boundary_distance_m(x, y) > radius_m)
+        for o in self.obstacles:
+            free &= ~o.contains(x, y) & (o.boundary_distance_m(x, y) >= radius_m)
+        return free
+
+    # ----------------------------------------------------------------- line queries
+    def segment_clear(self, x0: float, y0: float, x1: float, y1: float) -> bool:
+        """True when the segment crosses no obstacle's inside (line of sight)."""
+        return not any(o.segment_crosses_inside(x0, y0, x1, y1) for o in self.obstacles)
+
+    def cast_rays(
+        self, x: float, y: float, angles_rad: np.ndarray, max_range_m: float
+    ) -> np.ndarray:
+        """Distance [m] from (x, y) along each world angle to the first wall or obstacle edge."""
+        return cast_rays_to_segments(x, y, angles_rad, self.segments, max_range_m)
+
+    # ----------------------------------------------------------------- puffs
+    def keep_out(
+        self, x: np.ndarray, y: np.ndarray, dx: np.ndarray, dy: np.ndarray, code: np.ndarray
+    ) -> None:
+        """Correct, in place, the puffs that the move (dx, dy) took into an obstacle.
+
+        As the rectangle arena's rule: the puff slides along the edge it crossed, keeping the
+        move's part along the edge and dropping its part along the edge's normal n:
+
+            p = p_old + d - (d . n) n
+
+        A puff still inside an obstacle after that stays at its old position. `code` is
+        updated for the corrected positions.
+        """
+        blocked = np.flatnonzero(code >= 0)
+        for i in blocked.tolist():
+            k = int(code[i])
+            ex, ey, mx, my = float(x[i]), float(y[i]), float(dx[i]), float(dy[i])
+            ox, oy = ex - mx, ey - my
+            nx, ny = _crossed_edge_normal(self.obstacles[k], ox, oy, ex, ey)
+            dn = mx * nx + my * ny
+            rx, ry = ox + mx - dn * nx, oy + my - dn * ny
+            new_code = self.region_code_at(rx, ry)
+            if new_code >= 0:
+                rx, ry, new_code = ox, oy, FREE
+            x[i], y[i], code[i] = rx, ry, new_code
+
+
+def _crossed_edge_normal(
+    poly: Polygon, x0: float, y0: float, x1: float, y1: float
+) -> tuple[float, float]:
+    """The unit normal of the edge that the move (x0, y0) -> (x1, y1) crosses first.
+
+    When the move crosses no edge (it started inside), the edge nearest the end point.
+    """
+    best_t, best = math.inf, None
+    dx, dy = x1 - x0, y1 - y0
+    edges = poly.edges.tolist()
+    for ax, ay, bx, by in edges:
+        ex, ey = bx - ax, by - ay
+        denom = dx * ey - dy * ex
+        if denom == 0.0:
+            continue
+        t = ((ax - x0) * ey - (ay - y0) * ex) / denom
+        s = ((ax - x0) * dy - (ay - y0) * dx) / denom
+        if 0.0 <= t <= 1.0 and 0.0 <= s <= 1.0 and t < best_t:
+            best_t, best = t, (ax, ay, bx, by)
+    if best is None:
+        best = min(edges, key=lambda e: _point_segment_distance_m(x1, y1, *e))
+    ax, ay, bx, by = best
+    length = math.hypot(bx - ax, by - ay)
+    return ((by - ay) / length, -(bx - ax) / length)
+
+
+def _point_segment_distance_m(
+    x: float, y: float, ax: float, ay: float, bx: float, by: float
+) -> float:
+    """Distance [m] from (x, y) to the segment a-b: to a + s (b - a), s clipped to [0, 1]."""
+    ex, ey = bx - ax, by - ay
+    s = min(1.0, max(0.0, ((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey)))
+    return math.hypot(x - (ax + s * ex), y - (ay + s * ey))
