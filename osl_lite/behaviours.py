@@ -61,9 +61,14 @@ def crosswind(percept: Percept, plan: Plan, motion: Motion) -> HeadingIntent:
 
 
 def obstacle_avoid(percept: Percept, plan: Plan, motion: Motion) -> VelocityIntent:
-    """Obstacle-avoid navigation, 001 Algorithm 1, line by line; thr = obstacle.threshold_m."""
-    thr_m = percept.obstacle_threshold_m
+    """Obstacle-avoid navigation, 001 Algorithm 1, line by line; thr = obstacle.threshold_m.
+
+    With obstacle.avoid turn-in-place (the lab's controller), it turns on the spot the way
+    perception chose (percept.avoid_turn_left) until the guard clears."""
     turn_radps = motion.avoid_turn_radps
+    if percept.avoid_turn_left is not None:
+        return VelocityIntent(0.0, turn_radps if percept.avoid_turn_left else -turn_radps)
+    thr_m = percept.obstacle_threshold_m
     # 1-2: v_c = cruise, omega_c = 0
     v_mps = motion.cruise_mps
     w_radps = 0.0

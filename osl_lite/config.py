@@ -20,7 +20,9 @@ from osl_lite.params import ConfigError, Params, key_text, override, param
 from osl_lite.robot_geometry import DISC_RADIUS_M, WHEEL_SEPARATION_M
 
 # Odour detectors by `threshold.kind`: baseline-and-noise (section 3.1) or exponential average.
-THRESHOLD_KINDS: tuple[str, ...] = ("baseline-noise", "ema")
+THRESHOLD_KINDS: tuple[str, ...] = ("baseline-noise", "ema", "fixed")
+# Obstacle-avoid by `obstacle.avoid`: 001's Algorithm 1, or the lab's turn on the spot.
+AVOID_KINDS: tuple[str, ...] = ("algorithm-1", "turn-in-place")
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,7 @@ class Threshold(Params):
     )
     kind: str = param("baseline-noise", "", None, None, "[G] section 3.1; 'ema' = section 8")
     ema_weight: float = param(0.5, "", 0.0, 0.99, "[S] Chen & Huang 2020 k, section 8")
+    fixed_adc: float = param(500.0, "ADC counts", 0.0, 1023.0, "[lab] kind 'fixed': chmThr")
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -98,6 +101,25 @@ class Obstacle(Params):
     # Turn one way per blockage (the lab rotates "until clear"); false = Algorithm 1 re-reads
     # the beams on every scan and can flip-flop in front of a box face.
     latch_turn: bool = param(True, "", None, None, "[lab] rotate until the front is clear")
+    # The lab's controller (turtlebot_fusion_nav3.py) reads two more beams, +-22.5 deg, for
+    # the flag, and avoids by turning on the spot (docs/lab.md). 0 m = that pair never does.
+    guard_narrow_deg: float = param(22.5, "deg", 0.0, 90.0, "[lab] scan indices 15, 225")
+    guard_narrow_m: float = param(0.0, "m", 0.0, 8.0, "[lab] 1.0: ranges[15]/[225] < 1.0")
+    # The LDS driver reports a beam without a return as 0 m, and the lab's code compares it
+    # as a range: false = no return is nothing seen (+inf), true = it reads 0 m.
+    no_return_reads_zero: bool = param(False, "", None, None, "[lab] raw ranges compared")
+    avoid: str = param("algorithm-1", "", None, None, "algorithm-1 [001] or turn-in-place [lab]")
+    # turn-in-place: turn at motion.avoid_turn_radps toward the clearer of +-turn_beam_deg,
+    # until the front reads more than clear_front_m and both turn beams more than clear_turn_m
+    turn_beam_deg: float = param(37.5, "deg", 0.0, 90.0, "[lab] scan indices 25, 215")
+    clear_front_m: float = param(0.8, "m", 0.0, 8.0, "[lab] ranges[0] > 0.8")
+    clear_turn_m: float = param(0.6, "m", 0.0, 8.0, "[lab] ranges[25], ranges[215] > 0.6")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.avoid not in AVOID_KINDS:
+            valid = ", ".join(AVOID_KINDS)
+            raise ConfigError(f"avoid = {self.avoid!r} is not an avoid kind: valid are {valid}")
 
 
 @dataclass(frozen=True)
@@ -105,6 +127,8 @@ class Detection(Params):
     """How long a detection stays valid after the sample that made it."""
 
     vision_hold_s: float = param(1.0, "s", 0.0, 30.0, "[001] one processed frame per 30 at 30 fps")
+    # The lab's controller never clears its plume box: once seen, vision for the whole run.
+    vision_hold_run: bool = param(False, "", None, None, "[lab] the last box is kept")
     odour_hold_s: float = param(1.0, "s", 0.0, 30.0, "[G] bridges dips between MOX samples")
 
 

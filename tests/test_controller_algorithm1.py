@@ -144,5 +144,5 @@ def test_controller_runs_algorithm1_from_a_scan(ranges, expected, line, beams):
         SensorFrame(0.0, Pose(0.0, 0.0, 0.0), 150, laser=scan_with(*ranges, beams=beams))
     )
     assert decision.behaviour_name == "obstacle-avoid"
-    assert decision.percept.beams_m == Beams(*ranges)
+    assert decision.percept.beams_m == Beams(*ranges, 3.0, 3.0, 3.0, 3.0)  # the lab's pairs: 3 m
     assert decision.command == Command(*expected)

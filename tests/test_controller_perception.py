@@ -268,9 +268,9 @@ def test_threshold_kind_selects_the_detector():
 
 def test_unknown_threshold_kind_names_the_key_and_the_valid_values():
     with pytest.raises(ConfigError) as error:
-        load_controller_config({"threshold": {"kind": "fixed"}})
+        load_controller_config({"threshold": {"kind": "fixd"}})
     message = str(error.value)
-    assert "threshold.kind" in message and "baseline-noise" in message and "ema" in message
+    assert "threshold.kind" in message and "baseline-noise" in message and "fixed" in message
     with pytest.raises(ConfigError, match="kind"):
         Threshold(kind="")
 
@@ -382,10 +382,10 @@ def test_beam_reader_follows_a_change_of_beam_count():
     reader = BeamReader(2.0)
     ranges = np.full(360, 3.0)
     ranges[0] = 0.5
-    assert reader.read(scan(ranges)) == Beams(0.5, 3.0, 3.0, 3.0, 3.0)
+    assert reader.read(scan(ranges)) == Beams(0.5, *[3.0] * 8)
     ranges = np.full(460, 3.0)
     ranges[round(90.0 / (360.0 / 460))] = 0.8
-    assert reader.read(scan(ranges)) == Beams(3.0, 3.0, 3.0, 0.8, 3.0)
+    assert reader.read(scan(ranges)) == Beams(3.0, 3.0, 3.0, 0.8, *[3.0] * 5)
 
 
 # --- flags ------------------------------------------------------------------------------
@@ -474,7 +474,7 @@ def test_the_front_beam_reads_its_own_wider_sector():
     ranges = np.full(360, 3.0)
     ranges[330] = 0.5  # 30 deg right of the front: in the front sector
     ranges[31] = 0.4  # 31 deg left: outside it, and 14 deg from the 45 beam: outside that too
-    assert reader.read(scan(ranges)) == Beams(0.5, 3.0, 3.0, 3.0, 3.0)
+    assert reader.read(scan(ranges)) == Beams(0.5, *[3.0] * 8)
 
 
 def wall_scan(distance_m: float, yaw_deg: float, count: int = 360) -> LaserScan:

@@ -92,7 +92,7 @@ def test_rays_meet_what_a_march_meets(x, y, angle):
     if got < ref - 2e-3:  # a ray that grazes a corner meets it; a march steps past it
         hit = (x + got * math.cos(angle), y + got * math.sin(angle))
         corners = [v for p in ARENA.obstacles for v in p.vertices_m]
-        assert min(math.dist(hit, v) for v in corners) < 1e-9
+        assert min(math.dist(hit, v) for v in corners) < 2e-3  # within one march step
     else:
         assert got == pytest.approx(ref, abs=2e-3)
 

@@ -11,6 +11,7 @@ from osl_lite.sim.plume_stats import circular_std_deg, scenario_statistics
 from osl_lite.sim.scenarios import (
     SCENARIOS,
     V1_SCENARIOS,
+    V3_SCENARIOS,
     V2_RELEASE_RATE_HZ,
     get_scenario,
     make_wind,
@@ -41,7 +42,7 @@ def test_the_v1_scenarios_are_unchanged_by_the_v2_ones():
         assert SCENARIOS[scenario.id] is scenario
         assert scenario.meander is None and scenario.mq3_preroll_s == 0.0
         assert scenario.plume.release_rate_hz == 20.0
-    assert len(SCENARIOS) == 2 * len(V1_SCENARIOS)
+    assert len(SCENARIOS) == 2 * len(V1_SCENARIOS) + len(V3_SCENARIOS)
 
 
 def _direction_spread_deg(scenario_id: str, seed: int, duration_s: float) -> np.ndarray:

@@ -44,6 +44,12 @@ class Beams:
     slight_right_m: float = math.inf
     left_m: float = math.inf
     right_m: float = math.inf
+    # the lab's controller's beams (docs/lab.md): +-obstacle.guard_narrow_deg for the flag,
+    # +-obstacle.turn_beam_deg for the turn on the spot
+    narrow_left_m: float = math.inf
+    narrow_right_m: float = math.inf
+    turn_left_m: float = math.inf
+    turn_right_m: float = math.inf
 
 
 NO_RETURNS = Beams()
@@ -71,9 +77,15 @@ def beam_indices(
     return np.flatnonzero(within)
 
 
-def min_valid_range_m(scan: LaserScan, indices: np.ndarray) -> float:
-    """Smallest valid range among `indices`; +inf when none is valid."""
+def min_valid_range_m(scan: LaserScan, indices: np.ndarray, no_return_m: float = math.inf) -> float:
+    """Smallest valid range among `indices`; +inf when none is valid. With `no_return_m` 0,
+    a beam without a valid return reads 0 m (as the LDS driver reports it)."""
     ranges_m = scan.ranges_m[indices]
+    if (
+        no_return_m == 0.0
+        and not ((ranges_m >= scan.range_min_m) & (ranges_m <= scan.range_max_m)).all()
+    ):
+        return 0.0
     # NaN compares False both ways, so it drops out here.
     valid_m = ranges_m[(ranges_m >= scan.range_min_m) & (ranges_m <= scan.range_max_m)]
     return float(valid_m.min()) if valid_m.size else math.inf
@@ -88,12 +100,23 @@ def beam_range_m(scan: LaserScan, angle_deg: float, halfwidth_deg: float) -> flo
 
 
 class BeamReader:
-    """Reads the five beams of a scan, reusing the index sets while the geometry holds."""
+    """Reads the beams of a scan, reusing the index sets while the geometry holds.
 
-    def __init__(self, halfwidth_deg: float, front_halfwidth_deg: float | None = None) -> None:
+    The five beams of 001, then the lab's pairs at +-narrow_deg and +-turn_deg."""
+
+    def __init__(
+        self,
+        halfwidth_deg: float,
+        front_halfwidth_deg: float | None = None,
+        narrow_deg: float = 22.5,
+        turn_deg: float = 37.5,
+        no_return_reads_zero: bool = False,
+    ) -> None:
         front_deg = halfwidth_deg if front_halfwidth_deg is None else front_halfwidth_deg
-        # halfwidth per beam of FIVE_BEAMS_DEG [deg]
-        self._halfwidths_deg = (front_deg,) + (halfwidth_deg,) * (len(FIVE_BEAMS_DEG) - 1)
+        self._angles_deg = FIVE_BEAMS_DEG + (narrow_deg, -narrow_deg, turn_deg, -turn_deg)
+        # halfwidth per beam [deg]
+        self._halfwidths_deg = (front_deg,) + (halfwidth_deg,) * (len(self._angles_deg) - 1)
+        self._no_return_m = 0.0 if no_return_reads_zero else math.inf
         self._geometry: tuple[int, float, float] | None = None
         self._indices: tuple[np.ndarray, ...] = ()
 
@@ -101,13 +124,12 @@ class BeamReader:
         geometry = (len(scan.ranges_m), scan.angle_min_rad, scan.angle_increment_rad)
         if geometry != self._geometry:
             self._indices = tuple(
-                beam_indices(*geometry, angle_deg, halfwidth_deg)
+                beam_indices(*geometry, angle_deg % 360.0, halfwidth_deg)
                 for angle_deg, halfwidth_deg in zip(
-                    FIVE_BEAMS_DEG, self._halfwidths_deg, strict=True
+                    self._angles_deg, self._halfwidths_deg, strict=True
                 )
             )
             self._geometry = geometry
-        front, slight_left, slight_right, left, right = (
-            min_valid_range_m(scan, indices) for indices in self._indices
+        return Beams(
+            *(min_valid_range_m(scan, indices, self._no_return_m) for indices in self._indices)
         )
-        return Beams(front, slight_left, slight_right, left, right)

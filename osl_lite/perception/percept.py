@@ -11,9 +11,13 @@ False is "nothing happening": no source near, no obstacle, no plume seen, no odo
 | at_source      | declare.source is set and |pose - source| <= declare.radius_m      |
 | obstacle_near  | any of the five beams of the latest scan < obstacle.threshold_m    |
 |                | (front read over ±front_halfwidth_deg, the others ±beam_halfwidth) |
+|                | or the ±guard_narrow_deg pair < guard_narrow_m; with avoid         |
+|                | turn-in-place, held until the front > clear_front_m and the        |
+|                | ±turn_beam_deg pair > clear_turn_m (the lab's controller)          |
 | obstacle_close | the front < obstacle.threshold_m, or the diagonals or sides closer |
 |                | than obstacle.close_diagonal_m / close_side_m (fusion-bayes's row) |
-| plume_visible  | a box was seen and now - its capture time <= vision_hold_s         |
+| plume_visible  | a box was seen and now - its capture time <= vision_hold_s (or at  |
+|                | all, with detection.vision_hold_run: the lab keeps its last box)   |
 | odour_detected | now - last odour hit <= odour_hold_s (a hit this step counts)      |
 | path_blocked   | (expert senses) the robot's own path ahead meets a laser return    |
 |                | (path_guard.py; the experts' clear-path row)                       |
@@ -150,6 +154,8 @@ class Percept:
     obstacle_threshold_m: float  # the thr that made obstacle_near, for Algorithm 1
     turn_beams_m: Beams  # the beams Algorithm 1 chooses its turn from (see module doc)
     obstacle_close: bool = False  # nearer than obstacle_near's side distances (module doc)
+    # obstacle.avoid turn-in-place: the way the lab's avoid turns (None: Algorithm 1 decides)
+    avoid_turn_left: bool | None = None
     # the expert senses (module docstring); "nothing sensed" for the other methods
     path_blocked: bool = False
     path_turn_left: bool = False
@@ -207,9 +213,19 @@ class Perception:
 
     def __init__(self, config: ControllerConfig, expert_senses: bool = False) -> None:
         self._detector = make_detector(config.threshold)
+        obstacle = config.obstacle
         self._beam_reader = BeamReader(
-            config.obstacle.beam_halfwidth_deg, config.obstacle.front_halfwidth_deg
+            obstacle.beam_halfwidth_deg,
+            obstacle.front_halfwidth_deg,
+            obstacle.guard_narrow_deg,
+            obstacle.turn_beam_deg,
+            obstacle.no_return_reads_zero,
         )
+        self._guard_narrow_m = obstacle.guard_narrow_m
+        self._turn_in_place = obstacle.avoid == "turn-in-place"
+        self._clear_front_m = obstacle.clear_front_m
+        self._clear_turn_m = obstacle.clear_turn_m
+        self._vision_hold_run = config.detection.vision_hold_run
         self._obstacle_m = config.obstacle.threshold_m
         self._guard_diagonal_m = config.obstacle.guard_diagonal_m
         self._guard_side_m = config.obstacle.guard_side_m
@@ -257,14 +273,26 @@ class Perception:
         if frame.laser is not None:
             self._beams = self._beam_reader.read(frame.laser)
             b = self._beams
-            front_was_blocked = self._turn_beams.front_m <= self._obstacle_m
-            if not (self._latch_turn and front_was_blocked and b.front_m <= self._obstacle_m):
-                self._turn_beams = b
-            self._obstacle_near = (
+            near = (
                 b.front_m < self._obstacle_m
                 or min(b.slight_left_m, b.slight_right_m) < self._guard_diagonal_m
                 or min(b.left_m, b.right_m) < self._guard_side_m
+                or min(b.narrow_left_m, b.narrow_right_m) < self._guard_narrow_m
             )
+            if self._turn_in_place:
+                # the lab's avoid: once begun, it lasts until the front and both turn beams
+                # are clear; it turns the way that was clearer when it began
+                cleared = b.front_m > self._clear_front_m and (
+                    min(b.turn_left_m, b.turn_right_m) > self._clear_turn_m
+                )
+                if near and not self._obstacle_near:
+                    self._turn_beams = b
+                near = near or (self._obstacle_near and not cleared)
+            else:
+                front_was_blocked = self._turn_beams.front_m <= self._obstacle_m
+                if not (self._latch_turn and front_was_blocked and b.front_m <= self._obstacle_m):
+                    self._turn_beams = b
+            self._obstacle_near = near
             self._obstacle_close = (
                 b.front_m < self._obstacle_m
                 or min(b.slight_left_m, b.slight_right_m) < self._close_diagonal_m
@@ -308,7 +336,8 @@ class Perception:
             at_source=at_source,
             obstacle_near=self._obstacle_near,
             obstacle_close=self._obstacle_close,
-            plume_visible=self._box is not None and plume_age_s <= self._vision_hold_s,
+            plume_visible=self._box is not None
+            and (self._vision_hold_run or plume_age_s <= self._vision_hold_s),
             odour_detected=t_s - self._last_hit_t_s <= self._odour_hold_s,
             downwind_rad=self._downwind_rad,
             wind_speed_mps=self._wind_speed_mps,
@@ -321,6 +350,11 @@ class Perception:
             plume_age_s=plume_age_s,
             obstacle_threshold_m=self._obstacle_m,
             turn_beams_m=self._turn_beams,
+            avoid_turn_left=(
+                self._turn_beams.turn_left_m > self._turn_beams.turn_right_m
+                if self._turn_in_place
+                else None
+            ),
             path_blocked=path_blocked,
             path_turn_left=path_turn_left,
             odour_bout=odour_bout,

@@ -28,6 +28,13 @@ Two detectors share one interface (`update(t_s, adc) -> hit`, `baseline_adc`,
   Cbar starts at the first reading. The same warm-up applies (the first sample cannot be
   a hit, having nothing to compare with).
 
+``fixed`` (the fusion lab's controller, `turtlebot_fusion_nav3.py`'s `chmThr` [lab]):
+
+    hit       : c_k >= fixed_adc
+
+  No baseline, no warm-up: the threshold means what the lab's raw scale makes it mean
+  (docs/lab.md).
+
 Readings are raw 10-bit ADC counts; times in seconds.
 """
 
@@ -172,8 +179,30 @@ class EmaThreshold:
         return hit
 
 
+class FixedThreshold:
+    """The lab's detector: a hit whenever the raw reading is at or above `fixed_adc`."""
+
+    def __init__(self, config: Threshold) -> None:
+        self._threshold_adc = config.fixed_adc
+
+    def reset(self) -> None:
+        """Nothing to forget: the threshold is fixed."""
+
+    @property
+    def baseline_adc(self) -> float:
+        return math.nan  # none is learnt
+
+    @property
+    def threshold_adc(self) -> float:
+        return self._threshold_adc
+
+    def update(self, t_s: float, adc: float) -> bool:
+        # hit: c_k >= fixed_adc
+        return float(adc) >= self._threshold_adc
+
+
 DETECTORS: Mapping[str, Callable[[Threshold], OdourDetector]] = MappingProxyType(
-    {"baseline-noise": AdaptiveThreshold, "ema": EmaThreshold}
+    {"baseline-noise": AdaptiveThreshold, "ema": EmaThreshold, "fixed": FixedThreshold}
 )
 if tuple(DETECTORS) != THRESHOLD_KINDS:
     raise ImportError(f"detectors {tuple(DETECTORS)} differ from THRESHOLD_KINDS {THRESHOLD_KINDS}")

@@ -188,21 +188,37 @@ class PolygonArena:
         updated for the corrected positions.
         """
         blocked = np.flatnonzero(code >= 0)
-        for i in blocked.tolist():
-            k = int(code[i])
-            ex, ey, mx, my = float(x[i]), float(y[i]), float(dx[i]), float(dy[i])
+        if blocked.size == 0:
+            return
+        edges = self._edge_lists
+        slid = []
+        for i, k, ex, ey, mx, my in zip(
+            blocked.tolist(),
+            code[blocked].tolist(),
+            x[blocked].tolist(),
+            y[blocked].tolist(),
+            dx[blocked].tolist(),
+            dy[blocked].tolist(),
+        ):
             ox, oy = ex - mx, ey - my
-            nx, ny = _crossed_edge_normal(self.obstacles[k], ox, oy, ex, ey)
+            nx, ny = _crossed_edge_normal(edges[k], ox, oy, ex, ey)
             dn = mx * nx + my * ny
-            rx, ry = ox + mx - dn * nx, oy + my - dn * ny
-            new_code = self.region_code_at(rx, ry)
-            if new_code >= 0:
-                rx, ry, new_code = ox, oy, FREE
-            x[i], y[i], code[i] = rx, ry, new_code
+            slid.append((ox + mx - dn * nx, oy + my - dn * ny, ox, oy))
+        rx, ry, ox, oy = (np.array(c) for c in zip(*slid))
+        new_code = self.region_code(rx, ry)
+        back = new_code >= 0  # still inside an obstacle: stay at the old position
+        x[blocked] = np.where(back, ox, rx)
+        y[blocked] = np.where(back, oy, ry)
+        code[blocked] = np.where(back, FREE, new_code)
+
+    @cached_property
+    def _edge_lists(self) -> tuple[list[list[float]], ...]:
+        """Each obstacle's edges as plain lists, for the scalar loop of `keep_out`."""
+        return tuple(o.edges.tolist() for o in self.obstacles)
 
 
 def _crossed_edge_normal(
-    poly: Polygon, x0: float, y0: float, x1: float, y1: float
+    edges: list[list[float]], x0: float, y0: float, x1: float, y1: float
 ) -> tuple[float, float]:
     """The unit normal of the edge that the move (x0, y0) -> (x1, y1) crosses first.
 
@@ -210,7 +226,6 @@ def _crossed_edge_normal(
     """
     best_t, best = math.inf, None
     dx, dy = x1 - x0, y1 - y0
-    edges = poly.edges.tolist()
     for ax, ay, bx, by in edges:
         ex, ey = bx - ax, by - ay
         denom = dx * ey - dy * ex

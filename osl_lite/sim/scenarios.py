@@ -87,6 +87,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 
 from osl_lite.angles import wrap_pi
+from osl_lite.geometry import Polygon
 from osl_lite.params import ConfigError, Params, param
 from osl_lite.sim.arena import Arena, Box
 from osl_lite.sim.eddies import EddyingWind, EddyParams
@@ -546,7 +547,143 @@ V2_SCENARIOS: tuple[Scenario, ...] = (
     version_2(FUSION_TURBULENT_V1, V2_TURBULENT_NOISE_GAIN),
 ) + tuple(version_2(s, V2_TRACE_NOISE_GAIN) for s in V1_SCENARIOS[2:])
 
-SCENARIOS: Mapping[str, Scenario] = MappingProxyType({s.id: s for s in V1_SCENARIOS + V2_SCENARIOS})
+# ------------------------------------------------------------------- the lab's arena (-v3)
+# 001's arena as the fusion lab's own one-fan runs show it, in the lab's /map frame
+# (shared/data/lab-runs; every figure and why: docs/lab.md). The robot centres of those runs
+# lie between two lines, y = tan(slope) x + b; the walls are those lines moved out by half
+# the difference between 001's 3.3 m and the 2.76 m strip the centres use.
+LAB_CENTRE_LOWER = (10.6, -0.343)  # (slope [deg], b [m]): the lowest centres [data]
+LAB_CENTRE_UPPER = (9.6, 2.44)  # the highest centres but one corner excursion [data]
+LAB_WALL_OFFSET_M = 0.27  # (3.3 - 2.76) / 2: the centre strip to the walls [001][data]
+LAB_AXIS_DEG = 10.1  # the strip's axis: the mean of the two slopes [data]
+# the end walls, across the axis, at these positions along it [m]: the extreme centres
+# along the axis (-4.10, 3.89), plus the same 0.27 m
+LAB_END_WALLS_M = (-4.37, 4.16)
+LAB_BOX_A = Box(-0.96, -0.6, 0.33, 0.97)  # the empty region the runs leave [data]
+LAB_BOX_B = Box(-3.82, -3.36, 0.19, 0.87)  # the largest other empty region less 0.22 m [data][G]
+LAB_FAN_BEHIND_M = 0.6  # fan 1's face behind the source along the axis, as -v1 [G]
+LAB_FAN2_UPSTREAM_M = 2.5  # fan 2 this far along the axis before the source, as -v1 [G]
+LAB_MQ3_CLEAN_AIR_ADC = 480.0  # the lab's MQ-3 reads 480-488 [data: Static/olfactionData]
+LAB_LASER_DROPOUT = 0.02  # beams without a return per scan [G: calibrated, docs/lab.md]
+
+
+def _line_point(slope_deg: float, b_m: float, offset_m: float) -> tuple[float, float, float]:
+    """The line y = tan(slope) x + b moved `offset_m` along its left normal, as (a, c, d):
+    the points with a x + c y = d."""
+    t = math.radians(slope_deg)
+    # normal n = (-sin t, cos t); the line through (0, b) is n . p = b cos t
+    return (-math.sin(t), math.cos(t), b_m * math.cos(t) + offset_m)
+
+
+def _meet(l1: tuple[float, float, float], l2: tuple[float, float, float]) -> tuple[float, float]:
+    """Where a1 x + c1 y = d1 meets a2 x + c2 y = d2 (Cramer's rule)."""
+    (a1, c1, d1), (a2, c2, d2) = l1, l2
+    det = a1 * c2 - a2 * c1
+    return ((d1 * c2 - d2 * c1) / det, (a1 * d2 - a2 * d1) / det)
+
+
+def _lab_walls() -> Polygon:
+    lower = _line_point(*LAB_CENTRE_LOWER, -LAB_WALL_OFFSET_M)
+    upper = _line_point(*LAB_CENTRE_UPPER, LAB_WALL_OFFSET_M)
+    axis = math.radians(LAB_AXIS_DEG)
+    # the end walls: u . p = s, u the axis direction
+    left = (math.cos(axis), math.sin(axis), LAB_END_WALLS_M[0])
+    right = (math.cos(axis), math.sin(axis), LAB_END_WALLS_M[1])
+    return Polygon(
+        (_meet(lower, left), _meet(lower, right), _meet(upper, right), _meet(upper, left))
+    )
+
+
+def _rotated_box(
+    centre_xy_m: tuple[float, float], along_m: float, across_m: float, yaw_rad: float
+) -> Polygon:
+    """A rectangle `along_m` x `across_m` about its centre, its long side at `yaw_rad`."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    half = ((-along_m, -across_m), (along_m, -across_m), (along_m, across_m), (-along_m, across_m))
+    return Polygon(
+        tuple(
+            (centre_xy_m[0] + 0.5 * (c * u - s * v), centre_xy_m[1] + 0.5 * (s * u + c * v))
+            for u, v in half
+        )
+    )
+
+
+def _lab_scenario(scenario_id: str, description: str, two_fans: bool) -> Scenario:
+    """001's arena in the lab's frame: walls, boxes and fans as docs/lab.md derives them."""
+    axis = math.radians(LAB_AXIS_DEG)
+    ux, uy = math.cos(axis), math.sin(axis)
+    sx, sy = _FUSION_PLUME.source_x_m, _FUSION_PLUME.source_y_m
+    # fan 1: its face LAB_FAN_BEHIND_M behind the source, blowing back along the axis
+    f1 = (sx + LAB_FAN_BEHIND_M * ux, sy + LAB_FAN_BEHIND_M * uy)
+    bodies = [_rotated_box((f1[0] + 0.1 * ux, f1[1] + 0.1 * uy), 0.2, 0.4, axis)]
+    fans = [_box_fan(f1[0], f1[1], wrap_pi(axis + math.pi), 0.0)]
+    walls = _lab_walls()
+    if two_fans:
+        # fan 2: against the lower wall, LAB_FAN2_UPSTREAM_M before the source, blowing across
+        lower = _line_point(*LAB_CENTRE_LOWER, -LAB_WALL_OFFSET_M)
+        along = (sx * ux + sy * uy) - LAB_FAN2_UPSTREAM_M
+        foot = _meet(lower, (ux, uy, along))
+        wall = math.radians(LAB_CENTRE_LOWER[0])  # the body stands along the lower wall
+        nx, ny = -math.sin(wall), math.cos(wall)  # across that wall, into the arena
+        f2 = (foot[0] + 0.2 * nx, foot[1] + 0.2 * ny)
+        bodies.append(_rotated_box((foot[0] + 0.1 * nx, foot[1] + 0.1 * ny), 0.4, 0.2, wall))
+        fans.append(_box_fan(f2[0], f2[1], wrap_pi(wall + 0.5 * math.pi), 0.0))
+    boxes = tuple(
+        Polygon.rectangle(b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m)
+        for b in (LAB_BOX_A, LAB_BOX_B)
+    )
+    arena = Arena.from_polygons(walls, boxes + tuple(bodies))
+    sensors = dataclasses.replace(
+        SensorParams(),
+        mq3=dataclasses.replace(
+            SensorParams().mq3, load_kohm=_load_for_clean_air(LAB_MQ3_CLEAN_AIR_ADC)
+        ),
+        laser=dataclasses.replace(SensorParams().laser, dropout_rate=LAB_LASER_DROPOUT),
+    )
+    base = Scenario(
+        id=scenario_id,
+        description=description,
+        arena=arena,
+        fans=tuple(fans),
+        background_mps=(-0.05 * ux, -0.05 * uy),  # [G] as -v1: room drift down the axis
+        starts=_FUSION_STARTS,
+        plume=_FUSION_PLUME,
+        sensors=sensors,
+        collision_ends_trial=False,  # [data] a bump stalls the robot; no lab run ends on one
+    )
+    noise = V2_TURBULENT_NOISE_GAIN if two_fans else V2_LAMINAR_NOISE_GAIN
+    v3 = version_2(base, noise)
+    return dataclasses.replace(v3, id=scenario_id, description=description)
+
+
+def _load_for_clean_air(adc_counts: float) -> float:
+    """The MQ-3 module's load resistor [kOhm] for which clean air reads `adc_counts`.
+
+    ADC = V_c R_L / (Rs + R_L) x divider / V_ref x full scale, with Rs = R0 x the clean-air
+    ratio, solved for R_L: R_L = Rs k / (1 - k), k = ADC V_ref / (full scale V_c divider).
+    """
+    p = SensorParams().mq3
+    k = adc_counts * p.adc_ref_v / (p.adc_full_scale * p.circuit_v * p.divider)
+    rs_kohm = p.r0_kohm * p.clean_air_ratio
+    return round(rs_kohm * k / (1.0 - k), 1)
+
+
+V3_SCENARIOS: tuple[Scenario, ...] = (
+    _lab_scenario(
+        "fusion-laminar-v3",
+        "001 fusion arena as the lab's runs show it, in the lab's map frame (laminar)",
+        two_fans=False,
+    ),
+    _lab_scenario(
+        "fusion-turbulent-v3",
+        "001 fusion arena as the lab's runs show it, fan 2 perpendicular (turbulent)",
+        two_fans=True,
+    ),
+)
+
+SCENARIOS: Mapping[str, Scenario] = MappingProxyType(
+    {s.id: s for s in V1_SCENARIOS + V2_SCENARIOS + V3_SCENARIOS}
+)
 
 
 def get_scenario(scenario_id: str) -> Scenario:

@@ -217,6 +217,9 @@ class LaserParams(Params):
     rate_hz: float = param(5.0, "Hz", 0.1, 50.0, "[V] LDS-02 >= 5 Hz")
     offset_x_m: float = param(-0.064, "m", -1.0, 1.0, "[V] base_scan in the Waffle Pi URDF")
     offset_y_m: float = param(0.0, "m", -1.0, 1.0, "[V] base_scan in the Waffle Pi URDF")
+    # Beams that come back without a return on a surface the laser should see (dark or
+    # glancing); the LDS-02 reports them as no return. 0 in the papers' arenas.
+    dropout_rate: float = param(0.0, "per beam per scan", 0.0, 1.0, "[G] docs/lab.md")
 
 
 class Laser:
@@ -241,6 +244,8 @@ class Laser:
             sigma = np.maximum(p.noise_fraction * true_m, p.noise_floor_m)
             ranges = true_m + sigma * rng.standard_normal(p.n_beams)
             ranges[~((ranges >= p.range_min_m) & (ranges <= p.range_max_m))] = np.nan
+        if p.dropout_rate > 0.0:  # drawn only then: the papers' arenas keep their streams
+            ranges[rng.random(p.n_beams) < p.dropout_rate] = np.nan
         return LaserScan(ranges, 0.0, self._increment_rad, p.range_min_m, p.range_max_m)
 
 
