@@ -60,13 +60,17 @@ def crosswind(percept: Percept, plan: Plan, motion: Motion) -> HeadingIntent:
     return HeadingIntent(motion.cruise_mps, wrap_pi(percept.downwind_rad + HALF_PI_RAD))
 
 
-def obstacle_avoid(percept: Percept, plan: Plan, motion: Motion) -> VelocityIntent:
+def obstacle_avoid(percept: Percept, plan: Plan, motion: Motion) -> Intent:
     """Obstacle-avoid navigation, 001 Algorithm 1, line by line; thr = obstacle.threshold_m.
 
-    With obstacle.avoid turn-in-place (the lab's controller), it turns on the spot the way
-    perception chose (percept.avoid_turn_left) until the guard clears."""
+    With obstacle.avoid turn-in-place (the lab's controller, docs/lab.md), it turns on the
+    spot the way perception chose (percept.avoid_turn_left) until the front and both turn
+    beams are clear, then drives on across the wind (the crosswind heading) while the
+    guard still holds."""
     turn_radps = motion.avoid_turn_radps
     if percept.avoid_turn_left is not None:
+        if percept.avoid_clear:
+            return crosswind(percept, plan, motion)
         return VelocityIntent(0.0, turn_radps if percept.avoid_turn_left else -turn_radps)
     thr_m = percept.obstacle_threshold_m
     # 1-2: v_c = cruise, omega_c = 0

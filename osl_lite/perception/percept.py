@@ -156,6 +156,8 @@ class Percept:
     obstacle_close: bool = False  # nearer than obstacle_near's side distances (module doc)
     # obstacle.avoid turn-in-place: the way the lab's avoid turns (None: Algorithm 1 decides)
     avoid_turn_left: bool | None = None
+    # turn-in-place: the front and both turn beams are clear (the lab drives on, across the wind)
+    avoid_clear: bool = False
     # the expert senses (module docstring); "nothing sensed" for the other methods
     path_blocked: bool = False
     path_turn_left: bool = False
@@ -252,6 +254,7 @@ class Perception:
         self._turn_beams = NO_RETURNS
         self._obstacle_near = False
         self._obstacle_close = False
+        self._avoid_clear = False
         self._box: PlumeBox | None = None
         self._box_t_s = -math.inf
         self._last_hit_t_s = -math.inf
@@ -288,6 +291,7 @@ class Perception:
                 if near and not self._obstacle_near:
                     self._turn_beams = b
                 near = near or (self._obstacle_near and not cleared)
+                self._avoid_clear = cleared
             else:
                 front_was_blocked = self._turn_beams.front_m <= self._obstacle_m
                 if not (self._latch_turn and front_was_blocked and b.front_m <= self._obstacle_m):
@@ -355,6 +359,7 @@ class Perception:
                 if self._turn_in_place
                 else None
             ),
+            avoid_clear=self._avoid_clear,
             path_blocked=path_blocked,
             path_turn_left=path_turn_left,
             odour_bout=odour_bout,
