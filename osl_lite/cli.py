@@ -266,6 +266,34 @@ def build_parser() -> argparse.ArgumentParser:
     _command(sub, "scenarios", "list the scenarios")
     _command(sub, "methods", "list the methods")
 
+    from osl_lite.trials import MAX_TRIALS
+
+    p = _command(sub, "lab-compare", "a lab's own runs beside simulated runs of each cell")
+    p.add_argument("data_dir", type=Path, metavar="DATA_DIR", help="folder with trajectories.csv")
+    p.add_argument(
+        "--scenario-version",
+        type=_bounded_int(1),
+        required=True,
+        help="the fusion arenas' version the cells run on (fusion-laminar-vN, -turbulent-vN)",
+    )
+    p.add_argument("--config", type=Path, help="TOML file with [controller.*] / [scenario.*]")
+    p.add_argument("--seed", type=_bounded_int(0), default=0, help="first seed of every cell")
+    p.add_argument("--json", type=Path, help="write every figure here")
+    p.add_argument("--png", type=Path, help="draw the lab's and the simulated runs here")
+    p.add_argument(
+        "--trials",
+        type=_bounded_int(1, MAX_TRIALS),
+        default=40,
+        help=f"simulated trials per cell (1..{MAX_TRIALS})",
+    )
+    p.add_argument(
+        "--workers",
+        type=_bounded_int(1, _max_workers()),
+        default=None,
+        help=f"worker processes (1..{_max_workers()}; default: all cores)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+
     p = _command(sub, "bench", "latency and speed benchmarks of this machine")
     p.add_argument("--json", type=Path, help="write the results here")
     p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
@@ -680,6 +708,39 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_lab_compare(args: argparse.Namespace) -> int:
+    """osl-lite lab-compare (docs/lab.md): the work is osl_lite/lab/'s."""
+    from osl_lite.lab.compare import plan_comparison, report_json, report_text, run_comparison
+    from osl_lite.outputs import check_writable_file, write_json_atomic
+    from osl_lite.progress import Progress
+
+    plan = plan_comparison(args.data_dir, args.scenario_version, _read_config(args.config))
+    if args.json:
+        check_writable_file(args.json, "--json")
+    if args.png:
+        check_writable_file(args.png, "--png")
+        try:
+            from osl_lite.lab import picture
+        except ImportError as exc:
+            raise UsageError(f"--png: {exc}") from None
+    progress = Progress(len(plan.cells) * args.trials, "lab-compare", quiet=args.quiet)
+    try:
+        compared = run_comparison(plan, args.trials, args.seed, args.workers, progress)
+    except KeyboardInterrupt:
+        progress.close()
+        raise Interrupted(
+            f"interrupted after {progress.done} of {progress.total} trials: nothing written"
+        ) from None
+    progress.close()
+    print(report_text(plan, compared))
+    if args.json:
+        write_json_atomic(args.json, report_json(plan, compared, args.trials, args.seed))
+        print(f"wrote {args.json}")
+    if args.png:
+        print(f"wrote {picture.plot_comparison(plan, compared, args.png)}")
+    return 0
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from osl_lite.sweep.grid import check_cells, read_grid
     from osl_lite.sweep.run import SUMMARY_NAME, plan, run_sweep, summary_table
@@ -1010,6 +1071,7 @@ COMMANDS = {
     "trials": cmd_trials,
     "experiment": cmd_experiment,
     "sweep": cmd_sweep,
+    "lab-compare": cmd_lab_compare,
     "scenarios": cmd_scenarios,
     "methods": cmd_methods,
     "bench": cmd_bench,
