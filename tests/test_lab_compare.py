@@ -169,7 +169,7 @@ def test_the_lab_runs_give_the_stop_circles_of_issue_21():
 
 
 def test_ctrl_c_is_exit_130_and_writes_nothing(tmp_path, capsys, monkeypatch):
-    import osl_lite.lab.compare as compare
+    from osl_lite.lab import compare
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
