@@ -149,6 +149,8 @@ def test_end_to_end_on_v2_writes_the_json_and_the_png(tmp_path, capsys):
     assert sum(sim["outcomes"].values()) == 2
     assert all(r["time_s"] <= 10.0 for r in sim["per_run"])
     assert 0.0 <= cell["occupancy_overlap"] <= 1.0
+    lab_s = {(i, j): s for i, j, s in cell["lab"]["occupancy_s"]}
+    assert lab_s[(0, 3)] == 1.0 and sum(lab_s.values()) == pytest.approx(27.0 + 10.0)
     assert out_png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -205,14 +205,18 @@ def _share(shares: dict[str, float] | None, name: str) -> str:
     return f"{100 * value:.0f} %"
 
 
-def report_json(plan: Plan, compared: list[CellComparison], trials: int, seed: int) -> dict:
-    """Everything the report shows, and each run's figures."""
+def report_json(
+    plan: Plan, compared: list[CellComparison], trials: int, seed: int, config: Path | None
+) -> dict:
+    """Everything the report shows, each run's figures and each side's occupancy."""
     return {
         "data_dir": str(plan.data_dir),
         "scenario_version": plan.scenario_version,
+        "config": None if config is None else str(config),
         "trials_per_cell": trials,
         "seed": seed,
         "cap_s": plan.cap_s,
+        "occupancy_cell_m": metrics.CELL_M,
         "skipped_methods": list(plan.skipped),
         "stop_circles": {
             method: stop.circle.as_json()
@@ -247,6 +251,8 @@ def _figures_json(f: CellFigures, runs: tuple[Run, ...]) -> dict[str, Any]:
         "mean_path_m": _rounded(f.mean_path_m, 3),
         "behaviour_shares": None if shares is None else {k: round(v, 4) for k, v in shares.items()},
         "behaviour_steps": dict(sorted(f.behaviour_steps.items())),
+        # [i, j, seconds]: the square x in [i, i + 1) CELL_M, y in [j, j + 1) CELL_M
+        "occupancy_s": [[i, j, round(s, 2)] for (i, j), s in sorted(f.occupancy_s.items())],
         "per_run": [
             {
                 "start": run.start,
