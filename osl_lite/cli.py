@@ -734,7 +734,9 @@ def cmd_lab_compare(args: argparse.Namespace) -> int:
     progress.close()
     print(report_text(plan, compared))
     if args.json:
-        write_json_atomic(args.json, report_json(plan, compared, args.trials, args.seed, args.config))
+        write_json_atomic(
+            args.json, report_json(plan, compared, args.trials, args.seed, args.config)
+        )
         print(f"wrote {args.json}")
     if args.png:
         print(f"wrote {picture.plot_comparison(plan, compared, args.png)}")

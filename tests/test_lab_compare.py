@@ -183,3 +183,20 @@ def test_ctrl_c_is_exit_130_and_writes_nothing(tmp_path, capsys, monkeypatch):
     err = capsys.readouterr().err.strip()
     assert err == "osl-lite: interrupted after 0 of 40 trials: nothing written"
     assert not out_json.exists()
+
+
+def test_png_without_matplotlib_is_refused_before_any_trial(tmp_path, capsys, monkeypatch):
+    import sys
+
+    import osl_lite.lab
+
+    for name in ("osl_lite.plot", "osl_lite.lab.picture"):
+        monkeypatch.delitem(sys.modules, name, raising=False)
+    monkeypatch.delattr(osl_lite.lab, "picture", raising=False)  # `from .. import` reads it
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib fails
+    folder = write_data(tmp_path / "lab", known_lines())
+    err = one_line_error(capsys, [*compare_args(folder), "--png", str(tmp_path / "lab.png")])
+    assert err == (
+        "osl-lite: error: --png: pictures need matplotlib: pip install 'osl-lite[plot]' "
+        "(or matplotlib)"
+    )
