@@ -5,12 +5,14 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from osl_lite.cli import main
 from osl_lite.config import ConfigFile
 from osl_lite.lab.compare import plan_comparison
 from osl_lite.lab.runs import read_lab_runs
+from osl_lite.lab.simulate import simulate
 from osl_lite.sim.scenarios import get_scenario
 from tests.lab_data import HEADER, known_lines, straight_run, write_data
 
@@ -200,3 +202,32 @@ def test_png_without_matplotlib_is_refused_before_any_trial(tmp_path, capsys, mo
         "osl-lite: error: --png: pictures need matplotlib: pip install 'osl-lite[plot]' "
         "(or matplotlib)"
     )
+
+
+def test_the_simulated_robot_starts_where_the_data_does_and_stops_on_the_stop_circle(tmp_path):
+    """Three runs from start 1 stop on a 0.3 m circle round that start; a fourth from start
+    4 runs to the cap (5 s). Simulated, start 1 is inside the stop circle: the controller
+    declares at once and the robot stands there; start 4's robot drives off."""
+    table2 = get_scenario("fusion-laminar-v2").starts
+    x1, y1 = table2[0].x_m, table2[0].y_m
+    lines = []
+    for repeat, (dx, dy) in enumerate(((0.3, 0.0), (0.0, 0.3), (0.0, -0.3)), start=1):
+        lines += straight_run(repeat, x1, y1, dx, dy, 3, lambda k: "crosswind")  # ends at 1 s
+    lines += straight_run(4, table2[3].x_m, table2[3].y_m, 0.05, 0.0, 11, str, start=4)
+    plan = plan_comparison(write_data(tmp_path / "lab", lines), 2, ConfigFile())
+    circle = plan.circles["fusion"].circle
+    assert (circle.x_m, circle.y_m, circle.radius_m) == pytest.approx((x1, y1, 0.3))
+    (cell,) = plan.cells
+    runs, results = simulate(cell, 2, 0, workers=1)
+    at_start_1, at_start_4 = runs
+    assert (at_start_1.start, at_start_4.start) == (1, 4)
+    for run, pose in ((at_start_1, table2[0]), (at_start_4, table2[3])):
+        assert (run.x_m[0], run.y_m[0]) == pytest.approx((pose.x_m, pose.y_m), abs=1e-4)
+        assert run.t_s[0] == 0.0 and run.t_s[-1] == pytest.approx(5.0)  # to the cap
+    assert set(at_start_1.behaviour) == {"declare"}
+    assert np.ptp(at_start_1.x_m) == 0.0 and np.ptp(at_start_1.y_m) == 0.0
+    assert (
+        np.hypot(at_start_4.x_m[-1] - at_start_4.x_m[0], at_start_4.y_m[-1] - at_start_4.y_m[0])
+        > 0.1
+    )
+    assert [r.outcome for r in results] == ["timeout", "timeout"]
