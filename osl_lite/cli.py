@@ -114,6 +114,55 @@ def _add_sim_camera(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_record_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--record",
+        action="store_true",
+        help="also write run.mcap beside the step log: every step for Foxglove and `osl-lite "
+        "replay` (pip install 'osl-lite[foxglove]'; docs/robot.md)",
+    )
+    p.add_argument(
+        "--foxglove",
+        nargs="?",
+        const="127.0.0.1:8765",
+        metavar="[HOST:]PORT",
+        help="serve the run live to Foxglove on a WebSocket (default 127.0.0.1:8765; "
+        "another host only when named)",
+    )
+
+
+def _recorder(args: argparse.Namespace, kind: str, scenario, config, **run: Any):
+    """The Recorder that --record / --foxglove ask for (None without either); the live
+    server listens from here on. foxglove-sdk is imported only here."""
+    if not args.record and args.foxglove is None:
+        return None
+    try:
+        from osl_lite.record.address import parse_address
+        from osl_lite.record.recorder import Recorder, RecordError, RunInfo, Site
+        from osl_lite.record.sim import SimRecorder
+    except ImportError as exc:
+        raise UsageError(
+            f"--record / --foxglove need foxglove-sdk ({exc}): pip install 'osl-lite[foxglove]'"
+        ) from None
+    live = None
+    if args.foxglove is not None:
+        try:
+            live = parse_address(args.foxglove)
+        except ValueError as exc:
+            raise UsageError(f"--foxglove: {exc}") from None
+    make = SimRecorder if kind == "sim" else Recorder
+    info = RunInfo(kind, args.method, config, scenario.id, **run)
+    try:
+        recorder = make(
+            info, Site.of(scenario), live, args.record, laser_x_m=config.moth.guard_laser_x_m
+        )
+    except RecordError as exc:
+        raise UsageError(str(exc)) from None
+    if live is not None:
+        print(f"foxglove: ws://{live[0]}:{recorder.live_port}", flush=True)
+    return recorder
+
+
 def _camera_overrides(args: argparse.Namespace, overrides: dict[str, Any]) -> dict[str, Any]:
     """The [scenario] overrides with --camera / --detector as sensors.camera.mode and
     detector_model (the options win over the file)."""
@@ -228,6 +277,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_sim_camera(p)
     p.add_argument("--start", type=_bounded_int(0), default=0, help="index of the start pose")
     p.add_argument("--out", type=Path, default=Path("runs/sim"), help="folder for the log")
+    _add_record_options(p)
 
     p = _command(sub, "trials", "repeated simulated searches: a Table 3 row or a JSON")
     _add_common(p)
@@ -364,6 +414,21 @@ def build_parser() -> argparse.ArgumentParser:
         "OUT/<UTC time>/ folder, OUT/latest links the newest; past [robot.records] keep_runs "
         "(default 100) the oldest are removed",
     )
+    _add_record_options(p)
+
+    p = _command(sub, "replay", "a recorded run's sensor frames through a controller again")
+    p.add_argument("recording", type=Path, metavar="RUN.mcap", help="a --record run's run.mcap")
+    p.add_argument("--method", help="the method to replay with (default: the recording's)")
+    p.add_argument(
+        "--config", type=Path, help="TOML file whose [controller.*] applies over the recorded"
+    )
+    p.add_argument(
+        "--detector",
+        type=Path,
+        metavar="MODEL",
+        help="put the recorded camera frames through this YOLO export in ONNX instead",
+    )
+    p.add_argument("--json", type=Path, help="write the per-step differences and summary here")
 
     p = _command(sub, "demos", "expert demonstrations: S and C of every step, one dataset file")
     p.add_argument("--expert", required=True, choices=("moth", "bayes"), help="the expert")
@@ -525,9 +590,22 @@ def cmd_sim(args: argparse.Namespace) -> int:
     check_writable_dir(args.out, "--out")
     args.out.mkdir(parents=True, exist_ok=True)
     log_path = args.out / "steps.csv"
-    result, report = run_trial_logged(
-        scenario, args.method, config, args.seed, args.start, log_path
-    )
+    recorder = _recorder(args, "sim", scenario, config, seed=args.seed, start=args.start)
+    watch = None
+    if recorder is not None:
+        if args.record:
+            recorder.open(args.out / "run.mcap", overwrite=True)
+        watch = recorder.watch
+    try:
+        result, report = run_trial_logged(
+            scenario, args.method, config, args.seed, args.start, log_path, watch=watch
+        )
+    except BaseException:
+        if recorder is not None:
+            recorder.close(None, "stopped", "the simulation was interrupted", fault=True)
+        raise
+    if recorder is not None:
+        recorder.close(None, result.outcome, f"search ended: {result.outcome}", fault=False)
     print(
         f"{scenario.id} {args.method} seed {args.seed} start {args.start}: {result.outcome} "
         f"in {result.time_s:.1f} s, travelled {result.distance_m:.2f} m, "
@@ -538,6 +616,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
     )
     print(f"behaviours: {shares}")
     print(f"step log: {log_path}")
+    if args.record:
+        print(f"recording: {args.out / 'run.mcap'}")
     try:
         from osl_lite.plot import plot_trajectory
     except ImportError:
@@ -882,6 +962,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     start_pose = _robot_start(args, scenario)
     camera = _camera(args)
     config = controller_config_for(scenario, controller_part)
+    pose = (start_pose.x_m, start_pose.y_m, start_pose.yaw_rad)
+    detector = "" if camera is None else str(camera.detector.path)
+    recorder = _recorder(args, "robot", scenario, config, start_pose=pose, detector=detector)
+    if recorder is not None and camera is not None:
+        camera.on_detected = recorder.camera_clock_frame
     try:
         summary = run_robot(
             args.opencr,
@@ -895,14 +980,20 @@ def cmd_run(args: argparse.Namespace) -> int:
             laser_url=args.laser,
             windsonic_url=args.windsonic,
             camera=camera,
+            hook=recorder,
         )
     except (PortError, StartError) as exc:
         print(f"osl-lite: error: {exc}", file=sys.stderr)
         return 1
     except OutputError as exc:  # refused before any port was opened
         raise UsageError(str(exc)) from None
+    finally:
+        if recorder is not None:  # a run that never started: the live server stops
+            recorder.close(None, "stopped", "the run did not start", fault=True)
     print(summary_line(summary))
     print(f"step log: {summary.log_path}")
+    if recorder is not None and recorder.path is not None:
+        print(f"recording: {recorder.path}")
     return summary.exit_code
 
 
@@ -939,6 +1030,45 @@ def _camera(args: argparse.Namespace):
     except ModelRefused as exc:
         raise UsageError(f"--detector {model}: {exc}") from None
     return CameraVision(args.camera, detector)
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from osl_lite.outputs import check_writable_file, write_json_atomic
+
+    try:
+        from osl_lite.record.reader import NotARecording, read_recording
+        from osl_lite.record.replay import jpeg_detector, replay
+    except ImportError as exc:
+        raise UsageError(f"replay needs the mcap reader ({exc}): pip install 'osl-lite[foxglove]'")
+    if args.method is not None:
+        _check_method(args.method)
+    overrides = _read_config(args.config).controller
+    if args.json:
+        check_writable_file(args.json, "--json")
+    try:
+        recording = read_recording(args.recording)
+    except NotARecording as exc:
+        raise UsageError(str(exc)) from None
+    detect = None
+    if args.detector is not None:
+        from osl_lite.perception.detector import ModelRefused, PlumeDetector, sidecar_options
+
+        try:
+            detector = PlumeDetector(args.detector, **sidecar_options(args.detector))
+        except ModelRefused as exc:
+            raise UsageError(f"--detector {args.detector}: {exc}") from None
+        detect = jpeg_detector(detector, int(recording.metadata.get("plume_class", "0")))
+    try:
+        report = replay(recording, args.method, overrides, detect)
+    except NotARecording as exc:
+        raise UsageError(str(exc)) from None
+    for difference in report.differences:
+        print(difference.line())
+    print(report.summary())
+    if args.json:
+        write_json_atomic(args.json, report.as_json())
+        print(f"wrote {args.json}")
+    return 0
 
 
 def cmd_stop_motors(args: argparse.Namespace) -> int:
@@ -1016,6 +1146,7 @@ COMMANDS = {
     "plume-stats": cmd_plume_stats,
     "emulate": cmd_emulate,
     "run": cmd_run,
+    "replay": cmd_replay,
     "stop-motors": cmd_stop_motors,
     "demos": cmd_demos,
 }

@@ -47,6 +47,12 @@ class Controller:
         self._perception = Perception(config, expert_senses=row.expert_senses)
         self._planner = None if row.planner is None else row.planner(config)
 
+    @property
+    def planner(self):
+        """The method's planner (None for a table-only method); read it, never step it
+        (the recorder reads the Bayesian map from it)."""
+        return self._planner
+
     def reset(self) -> None:
         """Forget everything sensed: as freshly built."""
         self._perception.reset()

@@ -40,7 +40,9 @@ from typing import IO, Any
 
 from osl_lite.perception.percept import Flags, Percept, Plan
 
-Cell = Callable[[Any], str]  # the decision -> one column's text
+Value = Callable[[Any], Any]  # the decision -> one column's value (number, text or None)
+Text = Callable[[Any], str]  # that value -> its text in the CSV
+Column = tuple[str, Value, Text]
 
 # decimals by the unit a field's name ends in; others use 4 significant digits
 _DECIMALS_BY_UNIT = {
@@ -55,7 +57,7 @@ _DECIMALS_BY_UNIT = {
 _LEADING = ("t_s", "pose")  # written first, under the names the plots and tools read
 
 
-def _number_text(unit_name: str) -> Callable[[Any], str]:
+def _number_text(unit_name: str) -> Text:
     decimals = next((d for u, d in _DECIMALS_BY_UNIT.items() if unit_name.endswith(u)), None)
     spec = f".{decimals}f" if decimals is not None else ".4g"
 
@@ -71,6 +73,10 @@ def _number_text(unit_name: str) -> Callable[[Any], str]:
     return text
 
 
+def _fixed_text(spec: str) -> Text:
+    return lambda value: format(value, spec)
+
+
 def _record_type(hint: Any) -> type | None:
     """The dataclass a field holds (`Beams`, `PlumeBox | None`), else None."""
     if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
@@ -79,12 +85,12 @@ def _record_type(hint: Any) -> type | None:
     return hint if isinstance(hint, type) and dataclasses.is_dataclass(hint) else None
 
 
-def _field_columns(name: str, hint: Any, get: Callable[[Any], Any]) -> list[tuple[str, Cell]]:
-    """The columns of one field of type `hint`: (column name, decision -> text)."""
+def _field_columns(name: str, hint: Any, get: Value) -> list[Column]:
+    """The columns of one field of type `hint`: (column name, decision -> value, text)."""
     record = _record_type(hint)
     if record is not None:
         prefix = name.removesuffix("_m")
-        columns: list[tuple[str, Cell]] = []
+        columns: list[Column] = []
         sub_hints = typing.get_type_hints(record)
         for sub in dataclasses.fields(record):
 
@@ -97,43 +103,39 @@ def _field_columns(name: str, hint: Any, get: Callable[[Any], Any]) -> list[tupl
     if "_xy_" in name:  # a point: one column per axis
         head, unit = name.split("_xy_")
         return [
-            (f"{head}_{axis}_{unit}", _point_cell(get, i, f"_{unit}"))
+            (f"{head}_{axis}_{unit}", _point_value(get, i), _number_text(f"_{unit}"))
             for i, axis in enumerate(("x", "y"))
         ]
     if name.endswith("_rad"):
-        text_deg = _number_text("_deg")
 
-        def degrees(d: Any) -> str:
+        def degrees(d: Any) -> Any:
             value = get(d)
-            return "" if value is None else text_deg(math.degrees(value))
+            return None if value is None else math.degrees(value)
 
-        return [(name.removesuffix("_rad") + "_deg", degrees)]
-    text = _number_text(name)
-    return [(name, lambda d: text(get(d)))]
+        return [(name.removesuffix("_rad") + "_deg", degrees, _number_text("_deg"))]
+    return [(name, get, _number_text(name))]
 
 
-def _point_cell(get: Callable[[Any], Any], axis: int, unit: str) -> Cell:
-    text = _number_text(unit)
-
-    def cell(d: Any) -> str:
+def _point_value(get: Value, axis: int) -> Value:
+    def value(d: Any) -> Any:
         point = get(d)
-        return "" if point is None else text(point[axis])
+        return None if point is None else point[axis]
 
-    return cell
+    return value
 
 
-def _derive_columns() -> tuple[tuple[str, Cell], ...]:
+def _derive_columns() -> tuple[Column, ...]:
     flag_names = tuple(f.name for f in dataclasses.fields(Flags))
-    columns: list[tuple[str, Cell]] = [
-        ("t", lambda d: f"{d.percept.t_s:.2f}"),
-        ("x", lambda d: f"{d.percept.pose.x_m:.4f}"),
-        ("y", lambda d: f"{d.percept.pose.y_m:.4f}"),
-        ("heading", lambda d: f"{d.percept.pose.yaw_rad:.4f}"),
-        ("behaviour", lambda d: d.behaviour_name),
-        ("behaviour_id", lambda d: str(d.behaviour_id)),
+    columns: list[Column] = [
+        ("t", lambda d: d.percept.t_s, _fixed_text(".2f")),
+        ("x", lambda d: d.percept.pose.x_m, _fixed_text(".4f")),
+        ("y", lambda d: d.percept.pose.y_m, _fixed_text(".4f")),
+        ("heading", lambda d: d.percept.pose.yaw_rad, _fixed_text(".4f")),
+        ("behaviour", lambda d: d.behaviour_name, str),
+        ("behaviour_id", lambda d: d.behaviour_id, str),
     ]
     for name in flag_names:
-        columns.append((name, lambda d, n=name: str(int(getattr(d.flags, n)))))
+        columns.append((name, lambda d, n=name: int(getattr(d.flags, n)), str))
     for record, kind in (("percept", Percept), ("plan", Plan)):
         hints = typing.get_type_hints(kind)
         for f in dataclasses.fields(kind):
@@ -145,14 +147,14 @@ def _derive_columns() -> tuple[tuple[str, Cell], ...]:
 
             columns += _field_columns(f.name, hints[f.name], get)
     columns += [
-        ("cmd_linear_mps", lambda d: f"{d.command.linear_mps:.2f}"),
-        ("cmd_angular_radps", lambda d: f"{d.command.angular_radps:.2f}"),
+        ("cmd_linear_mps", lambda d: d.command.linear_mps, _fixed_text(".2f")),
+        ("cmd_angular_radps", lambda d: d.command.angular_radps, _fixed_text(".2f")),
     ]
     return tuple(columns)
 
 
 _CELLS = _derive_columns()
-COLUMNS: tuple[str, ...] = tuple(name for name, _ in _CELLS) + ("step_us",)
+COLUMNS: tuple[str, ...] = tuple(name for name, _, _ in _CELLS) + ("step_us",)
 if len(set(COLUMNS)) != len(COLUMNS):
     raise ImportError(f"step log columns are not unique: {COLUMNS}")
 
@@ -173,7 +175,7 @@ class StepLog:
 
     def write(self, decision: Any, step_us: float) -> None:
         """One row for a controller.Decision."""
-        row = [cell(decision) for _, cell in _CELLS]
+        row = [text(value(decision)) for _, value, text in _CELLS]
         row.append(f"{step_us:.1f}")
         self._writer.writerow(row)
         if self._clock() - self._flushed_s >= FLUSH_PERIOD_S:
@@ -193,6 +195,18 @@ class StepLog:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def step_values(decision: Any, step_us: float) -> dict[str, Any]:
+    """One row of the log as values, by column: what the CSV writes, unrounded (numbers
+    in the columns' units, flags and booleans as 0/1, the behaviour's name as text, None
+    for an empty cell). The recording's per-step message (osl_lite/record/)."""
+    values = {name: value(decision) for name, value, _ in _CELLS}
+    for name, value in values.items():
+        if isinstance(value, bool):
+            values[name] = int(value)
+    values["step_us"] = step_us
+    return values
 
 
 def read_log(path: str | Path) -> list[dict[str, str]]:

@@ -132,13 +132,17 @@ def run_trial(
     start_index: int,
     log_path: str | None = None,
     log_factory: Callable[[str], Any] = StepLog,
+    watch: Callable[[OslEnv, Controller], Any] | None = None,
 ) -> tuple[TrialResult, Any]:
     """One search; returns its result and the loop report. `log_factory(path)` makes the
     step log (anything with write(decision, step_us) and close(): the StepLog CSV, or the
-    demonstration recorder of policy/demos.py)."""
+    demonstration recorder of policy/demos.py). `watch(env, controller)`, when given,
+    returns the controller the loop steps (the recorder's, osl_lite/record/sim.py)."""
     env = OslEnv(scenario)
     backend = SimBackend(env, seed=seed, start_index=start_index)
     controller = Controller(config, method)
+    if watch is not None:
+        controller = watch(env, controller)
     log = log_factory(log_path) if log_path else None
     report = run_loop(controller, backend, log=log)
     result = TrialResult(
@@ -171,14 +175,15 @@ def run_trial_logged(
     start: int,
     log_path: Path | None,
     log_factory: Callable[[str], Any] = StepLog,
+    watch: Callable[[OslEnv, Controller], Any] | None = None,
 ) -> tuple[TrialResult, Any]:
     """`run_trial`, its step log (if any) written under a temporary name in the same
     folder and renamed to `log_path` when whole."""
     if log_path is None:
-        return run_trial(scenario, method, config, seed, start)
+        return run_trial(scenario, method, config, seed, start, watch=watch)
     partial = log_path.with_name(f".{log_path.name}.{os.getpid()}.tmp")
     try:
-        outcome = run_trial(scenario, method, config, seed, start, str(partial), log_factory)
+        outcome = run_trial(scenario, method, config, seed, start, str(partial), log_factory, watch)
         os.replace(partial, log_path)
     finally:
         partial.unlink(missing_ok=True)

@@ -144,6 +144,8 @@ class CameraVision:
         self._taken_seq = 0
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        # every detected frame: (capture time [s, clock], BGR image, its detections)
+        self.on_detected: Callable[[float, np.ndarray, list[Detection]], None] | None = None
 
     # ---------------------------------------------------------------- control side
     def start(self) -> None:
@@ -225,6 +227,8 @@ class CameraVision:
             return
         self.frames_detected += 1
         self.detections += len(detections)
+        if self.on_detected is not None:
+            self.on_detected(capture_s, frame, detections)
         width = int(frame.shape[1])
         box = plume_box(detections, self.params.plume_class, width)
         with self._lock:

@@ -29,6 +29,11 @@ The laser (`laser_url`, `--laser`) is optional: without it no scan reaches the c
 So is a WindSonic wired to the Pi (`windsonic_url`, `--windsonic`): with it, its wind
 replaces the board's.
 
+A `hook` (`--record`, `--foxglove`: osl_lite/record/recorder.py) watches the search:
+`hook.start(run_dir, controller, origin_s)` once the run's folder exists returns the
+controller the loop steps, and `hook.finish(summary)` is told how it ended, after the
+motors are stopped. Without one nothing of it is imported.
+
 `stop_motors(url)` is the service's ExecStopPost: velocity 0, torque off, nothing else.
 """
 
@@ -40,7 +45,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Protocol
 
 from osl_lite.config import ControllerConfig
 from osl_lite.controller import Controller
@@ -80,6 +85,14 @@ class _CountedLog(StepLog):
     def write(self, decision, step_us: float) -> None:
         super().write(decision, step_us)
         self.rows += 1
+
+
+class RunHook(Protocol):
+    """What watches a run (module docstring): osl_lite/record/recorder.Recorder."""
+
+    def start(self, run_dir: Path, controller: Controller, origin_s: float) -> Any: ...
+
+    def finish(self, summary: RunSummary) -> None: ...
 
 
 class StartError(RuntimeError):
@@ -137,6 +150,7 @@ def run_robot(
     windsonic_url: str | None = None,
     clock: Callable[[], float] = time.monotonic,
     camera: CameraVision | None = None,
+    hook: RunHook | None = None,
 ) -> RunSummary:
     """One search; always leaves the motors stopped. StartError when a device is wrong.
 
@@ -193,7 +207,7 @@ def run_robot(
                 laser_port=laser_port,
                 windsonic_port=windsonic_port,
             )
-            summary = _search(backend, controller, notifier, records, guard)
+            summary = _search(backend, controller, notifier, records, guard, hook)
         except StopRequested as exc:  # a signal while the ports were being opened
             guard.hold()
             summary = RunSummary("stopped", exc.reason, exc.exit_code)
@@ -219,6 +233,7 @@ def _search(
     notifier: Notifier,
     records: RunRecords,
     guard: SignalGuard,
+    hook: RunHook | None = None,
 ) -> RunSummary:
     step_log: _CountedLog | None = None
     run_dir: Path | None = None
@@ -226,6 +241,8 @@ def _search(
         _start(backend)
         run_dir = records.new_run()
         step_log = _CountedLog(run_dir / STEP_LOG)
+        if hook is not None:
+            controller = hook.start(run_dir, controller, backend.t0_s)
         notifier.ready("searching")
         backend.pending_stop = guard.raise_pending
         report = run_loop(controller, backend, log=step_log, realtime=False)
@@ -253,6 +270,8 @@ def _search(
     notifier.stopping(summary.reason)
     summary.motors_stopped = backend.stop()
     _fill_counters(summary, backend)
+    if hook is not None:
+        hook.finish(summary)
     _log_summary(summary)
     return summary
 

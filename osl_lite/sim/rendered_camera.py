@@ -7,11 +7,15 @@ frame_rate_hz s, delivered latency_s later. The detector is loaded once per proc
 model file (a trial builds a new env; onnxruntime sessions are reused, detection is
 stateless). The rendering's randomness (lighting per episode, sensor noise, vapour
 texture) comes from the env's rng, so a seed gives the same frames.
+
+`on_detected(t_s, image, detections)`, when set (`osl-lite sim --record`: the recorder's),
+is called with every processed frame, at its capture time [s, search time].
 """
 
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +23,7 @@ import numpy as np
 from osl_lite.params import ConfigError
 from osl_lite.perception.detector import (
     SHIPPED_MODEL,
+    Detection,
     ModelRefused,
     PlumeDetector,
     plume_box,
@@ -28,7 +33,7 @@ from osl_lite.sim.arena import Arena
 from osl_lite.sim.camera_render import CameraRenderer, Lighting, new_lighting
 from osl_lite.sim.plume import PuffPlume
 from osl_lite.sim.sensors import CameraOracle, CameraParams
-from osl_lite.types import PlumeBox, Pose
+from osl_lite.types import PlumeBox, Pose, VisionSample
 
 
 def model_path(params: CameraParams) -> Path:
@@ -66,10 +71,23 @@ class RenderedCamera(CameraOracle):
         self.renderer, self.plume, self.detector = renderer, plume, detector
         self.lighting: Lighting | None = None
         self.frames_rendered = 0
+        self.on_detected: Callable[[float, np.ndarray, list[Detection]], None] | None = None
+        self._capture_s = 0.0
 
     def reset(self) -> None:
         super().reset()
         self.lighting = None  # a new episode gets new light at its first frame
+
+    def update(
+        self,
+        t_s: float,
+        pose: Pose,
+        source_xy_m: tuple[float, float],
+        arena: Arena,
+        rng: np.random.Generator,
+    ) -> VisionSample | None:
+        self._capture_s = t_s  # a frame processed in this update is captured now
+        return super().update(t_s, pose, source_xy_m, arena, rng)
 
     def detect(
         self, pose: Pose, source_xy_m: tuple[float, float], arena: Arena, rng: np.random.Generator
@@ -78,7 +96,10 @@ class RenderedCamera(CameraOracle):
             self.lighting = new_lighting(self.renderer.p, rng)
         image = self.renderer.render(self.plume.time_s, pose, self.plume, self.lighting, rng)
         self.frames_rendered += 1
-        return plume_box(self.detector.detect(image), 0, image.shape[1])
+        detections = self.detector.detect(image)
+        if self.on_detected is not None:
+            self.on_detected(self._capture_s, image, detections)
+        return plume_box(detections, 0, image.shape[1])
 
 
 def rendered_camera(scenario, plume: PuffPlume) -> RenderedCamera:
