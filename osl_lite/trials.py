@@ -139,10 +139,10 @@ def run_trial(
     demonstration recorder of policy/demos.py). `watch(env, controller)`, when given,
     returns the controller the loop steps (the recorder's, osl_lite/record/sim.py)."""
     env = OslEnv(scenario)
-    backend = SimBackend(env, seed=seed, start_index=start_index)
     controller = Controller(config, method)
-    if watch is not None:
+    if watch is not None:  # before the reset: it sees the episode's first camera frame
         controller = watch(env, controller)
+    backend = SimBackend(env, seed=seed, start_index=start_index)
     log = log_factory(log_path) if log_path else None
     report = run_loop(controller, backend, log=log)
     result = TrialResult(

@@ -25,6 +25,11 @@ FORBIDDEN: tuple[tuple[str, str, str], ...] = (
     ("osl_lite.planners", "osl_lite.sim", "a planner reads only the Percept"),
     ("osl_lite.hw", "osl_lite.sim", "the robot code never runs the simulator"),
     ("osl_lite.hw", "osl_lite.emulator", "the emulator drives hw's devices, not the reverse"),
+    (
+        "osl_lite.hw",
+        "osl_lite.record",
+        "the robot runs without foxglove-sdk: the recorder is handed in as a hook (--record)",
+    ),
 )
 
 # (module, the only modules allowed to import it, why)
@@ -38,9 +43,21 @@ ONLY_FROM: tuple[tuple[str, frozenset[str], str], ...] = (
                 "osl_lite.hw.camera",
                 "osl_lite.sim.camera_render",
                 "osl_lite.emulator.camera_stream",
+                "osl_lite.record.recorder",
+                "osl_lite.record.replay",
             }
         ),
-        "pixels are read, detected, rendered and streamed in these modules only",
+        "pixels are read, detected, rendered, streamed and recorded in these modules only",
+    ),
+    (
+        "foxglove",
+        frozenset({"osl_lite.record.recorder", "osl_lite.record.scene", "osl_lite.record.sim"}),
+        "foxglove-sdk is an extra (foxglove): only the recorder imports it, only with --record",
+    ),
+    (
+        "mcap",
+        frozenset({"osl_lite.record.reader"}),
+        "one module alone reads recordings with the mcap package",
     ),
     ("picamera2", frozenset({"osl_lite.hw.camera"}), "the Pi camera stack is the camera's"),
     ("ray", frozenset({"osl_lite.cluster"}), "one module alone imports ray (the cluster extra)"),
@@ -152,6 +169,12 @@ def test_pyserial_and_onnx_are_imported_where_the_rules_allow():
             "import serial.tools.list_ports",
             "only ['osl_lite.hw.transport']",
         ),
+        (
+            "osl_lite.hw.robot_run",
+            "from osl_lite.record.recorder import Recorder",
+            "osl_lite.hw never imports osl_lite.record",
+        ),
+        ("osl_lite.hw.camera", "import foxglove", "only ['osl_lite.record.recorder'"),
     ],
 )
 def test_a_new_arrow_is_caught(importer, code, rule):

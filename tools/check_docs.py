@@ -1208,11 +1208,11 @@ def check_toml_blocks(problems: list[str]) -> None:
 SETUP_COMMANDS = (
     "python3 -m venv .venv && .venv/bin/pip install -e '.[plot]' && "
     ".venv/bin/osl-lite sim --scenario fusion-turbulent-v1 --method fusion --seed 0",
-    "python3 -m venv .venv && .venv/bin/pip install -e '.[test,plot,lint,gym,cluster]' && "
+    "python3 -m venv .venv && .venv/bin/pip install -e '.[test,plot,lint,gym,cluster,foxglove]' && "
     ".venv/bin/ruff check . && .venv/bin/ruff format --check . && .venv/bin/python -m pytest",
 )
 CI_STEPS = (
-    "pip install --quiet -e '.[test,plot,lint,gym,cluster]'",
+    "pip install --quiet -e '.[test,plot,lint,gym,cluster,foxglove]'",
     "ruff check .",
     "ruff format --check .",
     "python -m pytest",

@@ -58,6 +58,49 @@ class Recording:
         return {m.topic: m.schema for m in self.messages}
 
 
+def protobuf_bytes_field(message: bytes, number: int) -> bytes | None:
+    """The bytes of field `number` (length-delimited) of a protobuf message, None when it
+    has none: enough of the wire format to take a foxglove.CompressedImage's `data`
+    (field 2) without a protobuf library. ValueError for a message that is not one."""
+    position = 0
+
+    def varint() -> int:
+        nonlocal position
+        value = shift = 0
+        while True:
+            if position >= len(message) or shift > 63:
+                raise ValueError("truncated or overlong varint")
+            byte = message[position]
+            position += 1
+            value |= (byte & 0x7F) << shift
+            shift += 7
+            if not byte & 0x80:
+                return value
+
+    while position < len(message):
+        key = varint()
+        field_number, wire_type = key >> 3, key & 7
+        if wire_type == 0:
+            varint()
+        elif wire_type == 1:
+            position += 8
+        elif wire_type == 5:
+            position += 4
+        elif wire_type == 2:
+            length = varint()
+            if position + length > len(message):
+                raise ValueError("a field runs past the message's end")
+            if field_number == number:
+                return message[position : position + length]
+            position += length
+        else:
+            raise ValueError(f"wire type {wire_type} is not one protobuf writes")
+    return None
+
+
+IMAGE_DATA_FIELD = 2  # foxglove.CompressedImage: data = 2 (timestamp 1, format 3, frame_id 4)
+
+
 def read_recording(path: str | Path) -> Recording:
     """Every record up to the end or the first damaged one; NotARecording when the file
     cannot be opened or does not start as an MCAP file."""

@@ -29,7 +29,12 @@ from osl_lite.controller import Controller
 from osl_lite.params import ConfigError, override
 from osl_lite.record import topics
 from osl_lite.record.frames import frame_from_json
-from osl_lite.record.reader import NotARecording, Recording
+from osl_lite.record.reader import (
+    IMAGE_DATA_FIELD,
+    NotARecording,
+    Recording,
+    protobuf_bytes_field,
+)
 from osl_lite.types import SensorFrame, VisionSample
 
 
@@ -65,6 +70,7 @@ class ReplayReport:
     command_differences: int = 0
     complete: bool = True  # the recording was finished (not cut short)
     images: int = 0  # camera frames through --detector
+    images_unreadable: int = 0  # recorded camera messages without a readable image
     vision_replaced: int = 0  # vision samples given the --detector's box
     vision_without_image: int = 0  # vision samples whose frame was not recorded
 
@@ -86,10 +92,11 @@ class ReplayReport:
                 f"behaviour, {self.command_differences} in command), the first at step "
                 f"{first.step} (t {first.t_s:.1f} s)"
             )
-        if self.images:
+        if self.images or self.images_unreadable:
             text += (
-                f"; {self.images} camera frames through the detector, {self.vision_replaced} "
-                f"vision samples re-detected, {self.vision_without_image} without their frame"
+                f"; {self.images} camera frames through the detector ({self.images_unreadable} "
+                f"unreadable), {self.vision_replaced} vision samples re-detected, "
+                f"{self.vision_without_image} without their frame"
             )
         if not self.complete:
             text += "; the recording was cut short: replayed up to its last whole chunk"
@@ -106,6 +113,7 @@ class ReplayReport:
             "command_differences": self.command_differences,
             "complete": self.complete,
             "images": self.images,
+            "images_unreadable": self.images_unreadable,
             "vision_replaced": self.vision_replaced,
             "vision_without_image": self.vision_without_image,
             "differences": [vars(d) for d in self.differences],
@@ -169,7 +177,14 @@ def _detected_boxes(recording: Recording, detect: Detect, report: ReplayReport) 
     """The new model's box of every recorded camera frame, by capture time [ns]."""
     boxes = {}
     for message in recording.topic(topics.IMAGE):
-        boxes[message.log_time_ns] = detect(message.data)
+        try:
+            jpeg = protobuf_bytes_field(message.data, IMAGE_DATA_FIELD)
+        except ValueError:
+            jpeg = None
+        if jpeg is None:
+            report.images_unreadable += 1
+            continue
+        boxes[message.log_time_ns] = detect(jpeg)
         report.images += 1
     return boxes
 
@@ -202,7 +217,7 @@ def jpeg_detector(detector: Any, plume_class: int) -> Detect:
 
     def detect(jpeg: bytes) -> Any:
         image = cv2.imdecode(np.frombuffer(jpeg, dtype=np.uint8), cv2.IMREAD_COLOR)
-        if image is None:
+        if image is None:  # not an image: no box, as a frame the detector refuses
             return None
         return plume_box(detector.detect(image), plume_class, int(image.shape[1]))
 
