@@ -51,7 +51,14 @@ ONLY_FROM: tuple[tuple[str, frozenset[str], str], ...] = (
     ),
     (
         "foxglove",
-        frozenset({"osl_lite.record.recorder", "osl_lite.record.scene", "osl_lite.record.sim"}),
+        frozenset(
+            {
+                "osl_lite.record.recorder",
+                "osl_lite.record.scene",
+                "osl_lite.record.sim",
+                "osl_lite.record.layout",
+            }
+        ),
         "foxglove-sdk is an extra (foxglove): only the recorder imports it, only with --record",
     ),
     (
@@ -174,7 +181,7 @@ def test_pyserial_and_onnx_are_imported_where_the_rules_allow():
             "from osl_lite.record.recorder import Recorder",
             "osl_lite.hw never imports osl_lite.record",
         ),
-        ("osl_lite.hw.camera", "import foxglove", "only ['osl_lite.record.recorder'"),
+        ("osl_lite.hw.camera", "import foxglove", "only ['osl_lite.record.layout'"),
     ],
 )
 def test_a_new_arrow_is_caught(importer, code, rule):

@@ -1,6 +1,7 @@
 """Recordings (osl_lite/record/): written by a simulated and an emulated robot run, read
 back with the mcap package's reader topic by topic, and replayed through the controller."""
 
+import itertools
 import json
 import math
 import subprocess
@@ -100,7 +101,7 @@ def test_a_simulated_run_records_every_topic_with_its_schema_and_count(sim_run):
     assert delivered <= images and len(images - delivered) <= 1
     # the prior at the first step, then each update, every bayes.period_s (1 s)
     assert counts[topics.BAYES_MAP] == 1 + math.floor(SIM_SECONDS + 0.1)
-    changes = sum(a["behaviour"] != b["behaviour"] for a, b in zip(rows, rows[1:]))
+    changes = sum(a["behaviour"] != b["behaviour"] for a, b in itertools.pairwise(rows))
     assert counts[topics.LOG] == 1 + (1 + changes) + 1  # start, each behaviour, the end
     # the step messages are the step log's rows, unrounded
     for (_, message), row in zip(recording.json_messages(topics.STEP), rows):
@@ -131,9 +132,8 @@ def test_replay_puts_the_recorded_camera_frames_through_another_detector(sim_run
     with_vision = sum(f.vision is not None for f in frames)
     seen = []
 
-    def blind(jpeg: bytes):  # a model that never sees a plume
+    def blind(jpeg: bytes) -> None:  # a model that never sees a plume
         seen.append(jpeg[:2])
-        return None
 
     report = replay(recording, detect=blind)
     assert report.images == len(seen) == recording.counts()[topics.IMAGE]

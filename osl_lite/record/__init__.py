@@ -11,8 +11,9 @@
 | reader.py   | a run.mcap read back (a cut one up to its last chunk)             |
 | replay.py   | the recorded frames through a fresh controller, open loop         |
 | address.py  | `--foxglove [HOST:]PORT`                                          |
+| layout.py   | the Foxglove layout, docs/foxglove-layout.json                    |
 
-foxglove-sdk (the `foxglove` extra) is imported by recorder.py, scene.py and sim.py
-only, and only the command-line's --record / --foxglove import them: the robot runs
+foxglove-sdk (the `foxglove` extra) is imported by recorder.py, scene.py, sim.py and
+layout.py only, and only the command-line's --record / --foxglove import them: the robot runs
 without it. reader.py and replay.py need the `mcap` reader.
 """

@@ -23,7 +23,7 @@ import numpy as np
 
 from osl_lite.types import LaserScan, PlumeBox, Pose, SensorFrame, VisionSample, WindSample
 
-FRAME_SCHEMA_NAME = "osl_lite.SensorFrame"
+FRAME_SCHEMA_NAME = "osl.SensorFrame"
 
 
 def frame_to_json(frame: SensorFrame) -> dict[str, Any]:

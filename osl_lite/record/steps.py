@@ -12,7 +12,7 @@ from typing import Any
 
 from osl_lite.steplog import COLUMNS, step_values
 
-STEP_SCHEMA_NAME = "osl_lite.Step"
+STEP_SCHEMA_NAME = "osl.Step"
 
 
 def step_json(decision: Any, step_us: float) -> dict[str, Any]:

@@ -79,13 +79,13 @@ TOPICS: tuple[Topic, ...] = (
     Topic(TRUE_SOURCE, "foxglove.SceneUpdate", "with the scene", "the true source", sim_only=True),
     Topic(
         FRAME,
-        "osl_lite.SensorFrame",
+        "osl.SensorFrame",
         "every step",
         "the raw sensor frame the controller read (JSON; what replay feeds it)",
     ),
     Topic(
         STEP,
-        "osl_lite.Step",
+        "osl.Step",
         "every step",
         "the step log's columns: Percept, flags, Plan, behaviour, command (JSON)",
     ),
@@ -97,4 +97,4 @@ TOPICS: tuple[Topic, ...] = (
     ),
 )
 
-METADATA_NAME = "osl_lite.run"  # the MCAP metadata record replay rebuilds the controller from
+METADATA_NAME = "osl.run"  # the MCAP metadata record replay rebuilds the controller from
