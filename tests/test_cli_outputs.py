@@ -194,6 +194,7 @@ def test_bench_announces_every_group_it_measures(monkeypatch):
     import osl_lite.bench.detector
     import osl_lite.bench.planners
     import osl_lite.bench.plume
+    import osl_lite.bench.record
     import osl_lite.bench.serial
     from osl_lite.bench.run import BENCH_GROUPS, run_benchmarks
 
@@ -206,6 +207,7 @@ def test_bench_announces_every_group_it_measures(monkeypatch):
     monkeypatch.setattr(osl_lite.bench.serial, "bench_serial", dict)
     monkeypatch.setattr(osl_lite.bench.plume, "bench_plume", dict)
     monkeypatch.setattr(osl_lite.bench.detector, "bench_detector", list)
+    monkeypatch.setattr(osl_lite.bench.record, "bench_record", dict)
     names: list[str] = []
     run_benchmarks(names.append)
     assert [n.split(" (")[0] for n in names] == list(BENCH_GROUPS)

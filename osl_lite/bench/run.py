@@ -15,6 +15,9 @@
 - detector: detect_ms (p50, p99) of the shipped plume detector, and of a YOLOv8n-sized
   graph with random weights at 320 and 640, each at 1 and 2 threads, pre- and
   post-processing included (bench/detector.py).
+- record: record_step_us (p50, p99: one step's recording, no camera), the MCAP bytes per
+  minute of a simulated run with and without camera frames, and the steps and overruns
+  of a recorded real-time emulator search (bench/record.py; the foxglove extra).
 
 These are measurements of this machine, never asserted in a test. `run_benchmarks`
 names each group of figures (`BENCH_GROUPS`, in order) as it starts measuring it.
@@ -93,6 +96,7 @@ BENCH_GROUPS: tuple[str, ...] = (
     "plume.step_us, plume.field_ms",
     "policy.fnn_us, policy.lstm_us, policy.numpy_fnn_us, policy.numpy_lstm_us, policy.memory_us",
     "detector",
+    "record",
 )
 
 
@@ -102,6 +106,7 @@ def run_benchmarks(announce: Callable[[str], None] = lambda name: None) -> dict:
     from osl_lite.bench.planners import bench_planners
     from osl_lite.bench.plume import bench_plume
     from osl_lite.bench.policy import POLICY_QUERIES, bench_policy
+    from osl_lite.bench.record import bench_record
     from osl_lite.bench.serial import LATENCY_SEARCH_S, bench_serial
 
     results: dict[str, Any] = {
@@ -129,6 +134,10 @@ def run_benchmarks(announce: Callable[[str], None] = lambda name: None) -> dict:
     results["policy"] = bench_policy()
     announce("detector (the shipped plume detector, a YOLOv8n-sized graph at 320 and 640)")
     results["detector"] = bench_detector()
+    announce(
+        "record (record_step_us, run.mcap bytes per minute, a recorded emulator search's overruns)"
+    )
+    results["record"] = bench_record()
     return results
 
 

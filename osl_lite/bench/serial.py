@@ -77,8 +77,9 @@ def _emulator_process(conn, scenario_id: str, start_index: int) -> None:
     emulator.close()
 
 
-def bench_loop_latency(search_s: float = LATENCY_SEARCH_S) -> dict:
-    """Sample-to-velocity-command latency over a real-time search against the emulator."""
+def bench_loop_latency(search_s: float = LATENCY_SEARCH_S, hook=None) -> dict:
+    """Sample-to-velocity-command latency over a real-time search against the emulator
+    (`hook`: a run_robot hook, the recorder of bench/record.py)."""
     from osl_lite.hw.robot_run import run_robot
     from osl_lite.hw.task import SearchTask
     from osl_lite.sim.scenarios import get_scenario
@@ -103,6 +104,7 @@ def bench_loop_latency(search_s: float = LATENCY_SEARCH_S) -> dict:
                 scenario.starts[LATENCY_START],
                 Path(out),
                 time_limit_s=search_s,
+                hook=hook,
             )
         parent.send("stop")
         latencies_ms = np.asarray(parent.recv(), dtype=np.float64) * 1000.0
@@ -121,6 +123,7 @@ def bench_loop_latency(search_s: float = LATENCY_SEARCH_S) -> dict:
             "method": "fusion",
             "outcome": summary.outcome,
             "steps": summary.steps,
+            "overruns": summary.overruns,
             "bad_frames": summary.bad_frames,
         },
     }

@@ -108,6 +108,7 @@ class RunSummary:
     exit_code: int
     time_s: float = 0.0
     steps: int = 0
+    overruns: int = 0  # steps whose controller step (and its recording) took over a period
     samples: int = 0
     skipped_samples: int = 0
     bad_frames: int = 0
@@ -247,7 +248,11 @@ def _search(
         backend.pending_stop = guard.raise_pending
         report = run_loop(controller, backend, log=step_log, realtime=False)
         summary = RunSummary(
-            report.outcome, f"search ended: {report.outcome}", 0, steps=report.steps
+            report.outcome,
+            f"search ended: {report.outcome}",
+            0,
+            steps=report.steps,
+            overruns=report.overruns,
         )
     except StartError:
         guard.hold()
