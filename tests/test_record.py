@@ -190,3 +190,74 @@ def test_bad_recording_options_fail_with_one_line(argv, text, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert text in err and err.count("\n") == 1
+
+
+class _Frames:
+    """A camera source of plain frames with a bright column, a few ms of wall time each."""
+
+    def __init__(self) -> None:
+        self.i = 0
+
+    def read(self):
+        import time
+
+        time.sleep(0.003)
+        self.i += 1
+        image = np.full((120, 160, 3), 40, dtype=np.uint8)
+        image[:, 20 + self.i % 20 : 40 + self.i % 20] = 255  # left of the middle, always
+        return image
+
+    def close(self) -> None:
+        pass
+
+
+class _ColumnDetector:
+    """The bright column as a plume box (class 0)."""
+
+    def detect(self, bgr_image):
+        from osl_lite.perception.detector import Detection
+
+        columns = np.nonzero(bgr_image[:, :, 0].max(axis=0) > 200)[0]
+        if columns.size == 0:
+            return []
+        return [Detection(float(columns.min()), 0.0, float(columns.max() + 1), 120.0, 0.9, 0)]
+
+
+def test_an_emulated_run_with_a_camera_records_each_detected_frame_at_its_capture_time(tmp_path):
+    from osl_lite.hw.camera import CameraVision, CaptureParams
+    from osl_lite.perception.detector import plume_box
+
+    recorder = Recorder(RunInfo("robot", "fusion", CONFIG, SCENARIO.id), Site.of(SCENARIO))
+    with running_emulator() as emulator:
+        camera = CameraVision(
+            "fake",
+            _ColumnDetector(),
+            CaptureParams(detect_every=3, max_age_s=60.0),
+            clock=emulator.clock,
+            opener=lambda source, params: _Frames(),
+        )
+        camera.on_detected = recorder.camera_clock_frame
+        search(emulator, tmp_path / "runs", laser=True, hook=recorder, camera=camera)
+    recording = read_recording(tmp_path / "runs" / "latest" / "run.mcap")
+    counts = recording.counts()
+    assert 0 < counts[topics.IMAGE] == counts[topics.BOXES] <= camera.frames_detected
+    frames = [frame_from_json(m) for _, m in recording.json_messages(topics.FRAME)]
+    delivered = [f.vision for f in frames if f.vision is not None]
+    assert delivered and all(v.box is not None for v in delivered)
+    # each vision sample the controller got has its frame, recorded at its capture time
+    # (but for one the camera may have handed over before the recorder started)
+    images = {m.log_time_ns for m in recording.topic(topics.IMAGE)}
+    first_ns = min(images)
+    assert {round(v.t_s * 1e9) for v in delivered if v.t_s * 1e9 >= first_ns} <= images
+    assert replay(recording).identical
+
+    def lossless_enough(jpeg: bytes):  # the same detector on the decoded JPEG
+        import cv2
+
+        image = cv2.imdecode(np.frombuffer(jpeg, dtype=np.uint8), cv2.IMREAD_COLOR)
+        return plume_box(_ColumnDetector().detect(image), 0, image.shape[1])
+
+    report = replay(recording, detect=lossless_enough)
+    assert report.vision_without_image <= 1
+    assert report.vision_replaced == len(delivered) - report.vision_without_image
+    assert report.identical  # the column survives JPEG: the same boxes, the same decisions

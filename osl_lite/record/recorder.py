@@ -21,6 +21,7 @@ import dataclasses
 import json
 import logging
 import math
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -190,6 +191,7 @@ class Recorder:
         self.origin_s = 0.0  # the camera clock's time at search time 0
         self.last_t_s = 0.0  # the newest step's search time [s]
         self.started = False  # camera frames are recorded from the search's start on
+        self.has_camera = False  # a camera hands over its frames (camera_clock_frame)
         self.counts = _Counts()
         self._writer: Any = None
         self._server: Any = None
@@ -200,6 +202,7 @@ class Recorder:
         self._trajectory: list[tuple[float, float]] = []
         self._map_updates = -1
         self._open = True
+        self._camera_lock = threading.Lock()  # a frame is written whole, or not at all
         if live is not None:
             host, port = live
             try:
@@ -272,8 +275,8 @@ class Recorder:
         )
         if frame.laser is not None:
             self._record_laser(frame.laser, t_s, ns)
-        if frame.vision is not None and self.counts.images == 0 and frame.vision.box is not None:
-            self._oracle_box(frame.vision)  # no camera frames: the box alone
+        if frame.vision is not None and not self.has_camera and frame.vision.box is not None:
+            self._oracle_box(frame.vision)  # no camera frames (the sim's oracle): the box alone
         self.frame.log(_dumps(frame_to_json(frame)), log_time=ns)
         self.step_channel.log(_dumps(step_json(decision, step_us)), log_time=ns)
         self.counts.steps += 1
@@ -347,20 +350,13 @@ class Recorder:
     def camera_frame(self, t_s: float, image_bgr: np.ndarray, detections: Sequence[Any]) -> None:
         """A frame the detector ran on, captured at search time t_s, with its boxes.
         Called from the camera's thread; a frame before the search began is dropped."""
-        if not (self._open and self.started) or t_s < 0.0:
+        if t_s < 0.0 or not (self._open and self.started):  # checked again, held, below
             return
         ok, jpeg = cv2.imencode(".jpg", image_bgr, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
         if not ok:
             return
         ns = _ns(t_s)
         stamp = timestamp(t_s)
-        self.image.log(
-            CompressedImage(
-                timestamp=stamp, frame_id=CAMERA_FRAME, data=jpeg.tobytes(), format="jpeg"
-            ),
-            log_time=ns,
-        )
-        self.counts.images += 1
         plume = self.run.plume_class
         boxes = [
             _rectangle(
@@ -368,13 +364,22 @@ class Recorder:
             )
             for d in detections
         ]
-        self.boxes.log(ImageAnnotations(timestamp=stamp, points=boxes), log_time=ns)
+        image = CompressedImage(
+            timestamp=stamp, frame_id=CAMERA_FRAME, data=jpeg.tobytes(), format="jpeg"
+        )
+        with self._camera_lock:
+            if not (self._open and self.started):
+                return
+            self.image.log(image, log_time=ns)
+            self.boxes.log(ImageAnnotations(timestamp=stamp, points=boxes), log_time=ns)
+            self.counts.images += 1
 
     def camera_clock_frame(
         self, capture_s: float, image_bgr: np.ndarray, detections: Sequence[Any]
     ) -> None:
         """hw/camera.py's on_detected: a frame captured at capture_s [s, the camera's
         clock], in search time as CameraVision.take gives it."""
+        self.has_camera = True
         self.camera_frame(capture_s - self.origin_s, image_bgr, detections)
 
     def _oracle_box(self, vision: Any) -> None:
@@ -401,9 +406,10 @@ class Recorder:
     def close(self, t_s: float | None, outcome: str, reason: str, fault: bool) -> None:
         """The end, in words (at t_s, None: the last step's time); the file finished and
         the server stopped (once)."""
-        if not self._open:
-            return
-        self._open = False
+        with self._camera_lock:
+            if not self._open:
+                return
+            self._open = False
         t_s = self.last_t_s if t_s is None else t_s
         level = LogLevel.Error if fault else LogLevel.Info
         self.message(t_s, level, f"{outcome}: {reason}")

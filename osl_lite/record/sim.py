@@ -41,6 +41,7 @@ class SimRecorder(Recorder):
         camera = env.camera
         if hasattr(camera, "on_detected"):  # a rendered camera hands over its frames
             camera.on_detected = self.camera_frame
+            self.has_camera = True
         return self.wrap(controller)
 
     def publish_scene(self, t_s: float) -> None:
