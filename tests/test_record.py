@@ -261,3 +261,61 @@ def test_an_emulated_run_with_a_camera_records_each_detected_frame_at_its_captur
     assert report.vision_without_image <= 1
     assert report.vision_replaced == len(delivered) - report.vision_without_image
     assert report.identical  # the column survives JPEG: the same boxes, the same decisions
+
+
+def _rewrite(recording, path, corrupt_frame: int | None = None, metadata: bool = True) -> None:
+    """The recording's messages written again with the mcap package's writer, frame
+    message `corrupt_frame` cut in half."""
+    from mcap.writer import Writer
+
+    with open(path, "wb") as handle:
+        writer = Writer(handle)
+        writer.start()
+        if metadata:
+            writer.add_metadata(topics.METADATA_NAME, recording.metadata)
+        channels = {}
+        frame_index = 0
+        for m in recording.messages:
+            if m.topic not in channels:
+                schema = writer.register_schema(m.schema, "jsonschema", b"{}")
+                channels[m.topic] = writer.register_channel(m.topic, "json", schema)
+            data = m.data
+            if m.topic == topics.FRAME:
+                if frame_index == corrupt_frame:
+                    data = data[: len(data) // 2]
+                frame_index += 1
+            writer.add_message(channels[m.topic], m.log_time_ns, data, m.log_time_ns)
+        writer.finish()
+
+
+def test_a_malformed_recorded_frame_is_counted_and_skipped(sim_run, tmp_path):
+    _, recording = sim_run
+    path = tmp_path / "damaged.mcap"
+    _rewrite(recording, path, corrupt_frame=40)
+    damaged = read_recording(path)
+    report = replay(damaged)
+    assert report.bad_messages == 1 and report.steps == recording.counts()[topics.FRAME] - 1
+    assert "1 unreadable steps skipped" in report.summary()
+
+
+def test_an_mcap_without_the_run_metadata_is_refused_in_one_line(sim_run, tmp_path, capsys):
+    _, recording = sim_run
+    path = tmp_path / "foreign.mcap"
+    _rewrite(recording, path, metadata=False)
+    assert main(["replay", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "has no osl.run metadata: not an osl-lite recording" in err and err.count("\n") == 1
+
+
+def test_replay_on_the_command_line_with_a_config_and_json(sim_run, tmp_path):
+    out, recording = sim_run
+    config = tmp_path / "slower.toml"
+    config.write_text("[controller.motion]\ncruise_mps = 0.05\n")
+    result = tmp_path / "replay.json"
+    argv = ["replay", str(out / "run.mcap"), "--config", str(config), "--json", str(result)]
+    assert main(argv) == 0
+    data = json.loads(result.read_text())
+    assert data["method"] == data["recorded_method"] == "fusion-bayes"
+    assert data["command_differences"] > 0 and not data["identical"]
+    assert data["steps"] == recording.counts()[topics.FRAME]
+    assert len(data["differences"]) == data["differing_steps"]

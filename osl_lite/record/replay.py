@@ -69,6 +69,7 @@ class ReplayReport:
     behaviour_differences: int = 0
     command_differences: int = 0
     complete: bool = True  # the recording was finished (not cut short)
+    bad_messages: int = 0  # recorded steps whose frame or step message could not be read
     images: int = 0  # camera frames through --detector
     images_unreadable: int = 0  # recorded camera messages without a readable image
     vision_replaced: int = 0  # vision samples given the --detector's box
@@ -98,6 +99,8 @@ class ReplayReport:
                 f"unreadable), {self.vision_replaced} vision samples re-detected, "
                 f"{self.vision_without_image} without their frame"
             )
+        if self.bad_messages:
+            text += f"; {self.bad_messages} unreadable steps skipped"
         if not self.complete:
             text += "; the recording was cut short: replayed up to its last whole chunk"
         return text
@@ -112,6 +115,7 @@ class ReplayReport:
             "behaviour_differences": self.behaviour_differences,
             "command_differences": self.command_differences,
             "complete": self.complete,
+            "bad_messages": self.bad_messages,
             "images": self.images,
             "images_unreadable": self.images_unreadable,
             "vision_replaced": self.vision_replaced,
@@ -149,25 +153,31 @@ def replay(
         config = override(config, controller_overrides, "controller.")
     controller = Controller(config, method)
     report = ReplayReport(method, recorded_method, complete=recording.complete)
-    frames = recording.json_messages(topics.FRAME)
-    steps = recording.json_messages(topics.STEP)
+    frames = list(recording.topic(topics.FRAME))
+    steps = list(recording.topic(topics.STEP))
     boxes = _detected_boxes(recording, detect, report) if detect is not None else None
-    for index, ((_, frame_data), (_, recorded)) in enumerate(zip(frames, steps, strict=False)):
-        frame = frame_from_json(frame_data)
+    for index, (frame_message, step_message) in enumerate(zip(frames, steps, strict=False)):
+        try:
+            frame = frame_from_json(json.loads(frame_message.data))
+            recorded = json.loads(step_message.data)
+            was = (float(recorded["cmd_linear_mps"]), float(recorded["cmd_angular_radps"]))
+            recorded_behaviour = str(recorded["behaviour"])
+        except (ValueError, KeyError, TypeError, IndexError):
+            report.bad_messages += 1  # counted and skipped, as a malformed frame on the robot
+            continue
         if boxes is not None:
             frame = _redetected(frame, boxes, report)
         decision = controller.step(frame)
         report.steps += 1
         command = (decision.command.linear_mps, decision.command.angular_radps)
-        was = (recorded["cmd_linear_mps"], recorded["cmd_angular_radps"])
-        behaviour_differs = decision.behaviour_name != recorded["behaviour"]
+        behaviour_differs = decision.behaviour_name != recorded_behaviour
         command_differs = command != was
         if behaviour_differs or command_differs:
             report.behaviour_differences += behaviour_differs
             report.command_differences += command_differs
             report.differences.append(
                 Difference(
-                    index, frame.t_s, recorded["behaviour"], decision.behaviour_name, was, command
+                    index, frame.t_s, recorded_behaviour, decision.behaviour_name, was, command
                 )
             )
     return report
