@@ -94,3 +94,16 @@ def test_sim_foxglove_names_its_address(tmp_path, capsys):
     assert main(argv) == 0
     printed = capsys.readouterr().out
     assert "foxglove: ws://127.0.0.1:" in printed and not (tmp_path / "run.mcap").exists()
+
+
+def test_a_port_in_use_is_a_one_line_usage_error(tmp_path, capsys):
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        assert main(["sim", "--foxglove", str(port), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert f"--foxglove 127.0.0.1:{port}: cannot serve there" in err and err.count("\n") == 1
+    assert not (tmp_path / "steps.csv").exists()

@@ -111,7 +111,7 @@ def bench_record_loop() -> dict:
 def bench_record() -> dict:
     """Every figure of the group; {"skipped": why} without the foxglove extra."""
     try:
-        import foxglove  # noqa: F401
+        import osl_lite.record.recorder  # noqa: F401  (foxglove-sdk)
     except ImportError:
         return {"skipped": "foxglove-sdk is not installed (pip install '.[foxglove]')"}
     return {

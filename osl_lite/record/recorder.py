@@ -5,7 +5,7 @@
     .open(path)                      run.mcap: the metadata record replay reads, the scene
     .wrap(controller)                a controller whose every step is recorded
     .camera_frame(t_s, image, dets)  a frame the detector ran on (any thread)
-    .close(outcome, reason, fault)   a Log line, the file finished, the server stopped
+    .close(t_s, outcome, reason, fault)   a Log line, the file finished, the server stopped
 
 The topics are topics.TOPICS. The file is written in chunks of at most CHUNK_BYTES and
 flushed (the current chunk ended and written) every FLUSH_PERIOD_S of wall time, so a
@@ -62,6 +62,7 @@ from foxglove.messages import (
     Vector3,
 )
 
+from osl_lite.outputs import OutputError
 from osl_lite.record import topics
 from osl_lite.record.frames import frame_schema, frame_to_json
 from osl_lite.record.scene import WORLD, scene_update, timestamp, trajectory_update
@@ -83,8 +84,9 @@ PLUME_COLOUR = Color(r=1.0, g=0.1, b=0.1, a=1.0)
 OTHER_COLOUR = Color(r=1.0, g=0.85, b=0.1, a=1.0)
 
 
-class RecordError(RuntimeError):
-    """The recording or the live server could not start; one line says why."""
+class RecordError(OutputError):
+    """The recording or the live server could not start; one line says why (a usage
+    error on the command line, exit status 2)."""
 
 
 @dataclass(frozen=True)
