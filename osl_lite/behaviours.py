@@ -49,28 +49,24 @@ class VelocityIntent:
 
 Intent = HeadingIntent | VelocityIntent
 
-HALF_PI_RAD = math.pi / 2.0  # 90 deg [rad]
-
 
 def crosswind(percept: Percept, plan: Plan, motion: Motion) -> HeadingIntent:
     """Crosswind maneuver, 001 section 3.2: the default, to meet the plume."""
     if percept.downwind_rad is None:
         return HeadingIntent(motion.cruise_mps, percept.pose.yaw_rad)
-    # psi_c = phi + 90 deg   (001 eq. 1)
-    return HeadingIntent(motion.cruise_mps, wrap_pi(percept.downwind_rad + HALF_PI_RAD))
+    # psi_c = phi + 90 deg   (001 eq. 1; motion.crosswind_offset_deg)
+    offset_rad = math.radians(motion.crosswind_offset_deg)
+    return HeadingIntent(motion.cruise_mps, wrap_pi(percept.downwind_rad + offset_rad))
 
 
-def obstacle_avoid(percept: Percept, plan: Plan, motion: Motion) -> Intent:
+def obstacle_avoid(percept: Percept, plan: Plan, motion: Motion) -> VelocityIntent:
     """Obstacle-avoid navigation, 001 Algorithm 1, line by line; thr = obstacle.threshold_m.
 
     With obstacle.avoid turn-in-place (the lab's controller, docs/lab.md), it turns on the
-    spot the way perception chose (percept.avoid_turn_left) until the front and both turn
-    beams are clear, then drives on across the wind (the crosswind heading) while the
-    guard still holds."""
+    spot the way perception chose (percept.avoid_turn_left); perception holds the guard
+    until the front and both turn beams are clear, and the navigation rows drive on."""
     turn_radps = motion.avoid_turn_radps
     if percept.avoid_turn_left is not None:
-        if percept.avoid_clear:
-            return crosswind(percept, plan, motion)
         return VelocityIntent(0.0, turn_radps if percept.avoid_turn_left else -turn_radps)
     thr_m = percept.obstacle_threshold_m
     # 1-2: v_c = cruise, omega_c = 0

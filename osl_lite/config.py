@@ -46,6 +46,9 @@ class Motion(Params):
     avoid_turn_radps: float = param(0.5, "rad/s", 0.0, 1.82, "[001] Algorithm 1")
     avoid_reverse_mps: float = param(0.08, "m/s", 0.0, 0.26, "[G] 001 says 0.5, above the limit")
     vision_turn_radps: float = param(0.5, "rad/s", 0.0, 1.82, "[001] equation 2")
+    # psi_c = phi + crosswind_offset_deg (001 eq. 1: +90); the lab's code heads the other way
+    # across the wind (its vision-only runs cross upward: docs/lab.md)
+    crosswind_offset_deg: float = param(90.0, "deg", -180.0, 180.0, "[001] eq. 1; [lab] -90")
     # The moth and bayes methods (000's experts) drive at the speed of the 000 lab.
     trace_cruise_mps: float = param(0.15, "m/s", 0.0, 0.26, "[P] reference 8: 0.15 m/s")
     # Above this heading error the 000 experts turn on the spot instead of arcing (a

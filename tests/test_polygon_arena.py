@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from osl_lite.geometry import Polygon, cast_rays_to_segments, polygon_from_value
 from osl_lite.params import ConfigError
 from osl_lite.sim.arena import FREE, OUTSIDE, Arena, Box, cast_ray_reference
-from osl_lite.sim.polygon_arena import MIXED, PolygonArena
+from osl_lite.sim.polygon_arena import PolygonArena
 
 
 def rotated_rectangle(cx, cy, w, h, yaw):
@@ -79,7 +79,8 @@ def test_region_codes_through_the_raster_match_the_exact_ones():
     exact = ARENA.region_code_exact(x, y)
     assert np.array_equal(ARENA.region_code(x, y), exact)
     assert {OUTSIDE, FREE, 0, 1, 2} <= set(exact.tolist())
-    assert MIXED not in set(ARENA.region_code(x, y).tolist())
+    assert max(ARENA.region_code(x, y).tolist()) < len(ARENA.obstacles)
+    assert min(ARENA.region_code(x, y).tolist()) >= OUTSIDE
 
 
 @settings(max_examples=40, deadline=None)

@@ -12,8 +12,9 @@ False is "nothing happening": no source near, no obstacle, no plume seen, no odo
 | obstacle_near  | any of the five beams of the latest scan < obstacle.threshold_m    |
 |                | (front read over ±front_halfwidth_deg, the others ±beam_halfwidth) |
 |                | or the ±guard_narrow_deg pair < guard_narrow_m; with avoid         |
-|                | turn-in-place, held until the front > clear_front_m and the        |
-|                | ±turn_beam_deg pair > clear_turn_m (the lab's controller)          |
+|                | turn-in-place (the lab's controller) it is raised by those and     |
+|                | held until the front > clear_front_m and the ±turn_beam_deg pair   |
+|                | > clear_turn_m, and never while they are clear                     |
 | obstacle_close | the front < obstacle.threshold_m, or the diagonals or sides closer |
 |                | than obstacle.close_diagonal_m / close_side_m (fusion-bayes's row) |
 | plume_visible  | a box was seen and now - its capture time <= vision_hold_s (or at  |
@@ -156,8 +157,6 @@ class Percept:
     obstacle_close: bool = False  # nearer than obstacle_near's side distances (module doc)
     # obstacle.avoid turn-in-place: the way the lab's avoid turns (None: Algorithm 1 decides)
     avoid_turn_left: bool | None = None
-    # turn-in-place: the front and both turn beams are clear (the lab drives on, across the wind)
-    avoid_clear: bool = False
     # the expert senses (module docstring); "nothing sensed" for the other methods
     path_blocked: bool = False
     path_turn_left: bool = False
@@ -254,7 +253,6 @@ class Perception:
         self._turn_beams = NO_RETURNS
         self._obstacle_near = False
         self._obstacle_close = False
-        self._avoid_clear = False
         self._box: PlumeBox | None = None
         self._box_t_s = -math.inf
         self._last_hit_t_s = -math.inf
@@ -283,15 +281,15 @@ class Perception:
                 or min(b.narrow_left_m, b.narrow_right_m) < self._guard_narrow_m
             )
             if self._turn_in_place:
-                # the lab's avoid: once begun, it lasts until the front and both turn beams
-                # are clear; it turns the way that was clearer when it began
+                # the lab's avoid: raised by any guard beam, it lasts until the front and both
+                # turn beams are clear (at once, when they already are: the navigation row
+                # drives on); it turns the way that was clearer when it began
                 cleared = b.front_m > self._clear_front_m and (
                     min(b.turn_left_m, b.turn_right_m) > self._clear_turn_m
                 )
                 if near and not self._obstacle_near:
                     self._turn_beams = b
-                near = near or (self._obstacle_near and not cleared)
-                self._avoid_clear = cleared
+                near = (near or self._obstacle_near) and not cleared
             else:
                 front_was_blocked = self._turn_beams.front_m <= self._obstacle_m
                 if not (self._latch_turn and front_was_blocked and b.front_m <= self._obstacle_m):
@@ -359,7 +357,6 @@ class Perception:
                 if self._turn_in_place
                 else None
             ),
-            avoid_clear=self._avoid_clear,
             path_blocked=path_blocked,
             path_turn_left=path_turn_left,
             odour_bout=odour_bout,

@@ -25,7 +25,8 @@ from osl_lite.params import ConfigError
 from osl_lite.sim.arena import FREE, OUTSIDE
 
 RASTER_M = 0.02  # raster cell of the region look-up [m] [G]: ~100 k cells for a lab room
-MIXED = -3  # raster code: an edge crosses the cell, ask the polygons
+MIXED = -3  # raster codes MIXED - j: polygon j's edge crosses the cell, ask that polygon
+MIXED_SEVERAL = -1000  # raster code: several polygons' edges cross the cell, ask them all
 
 
 @dataclass(frozen=True)
@@ -96,7 +97,9 @@ class PolygonArena:
 
     @cached_property
     def _raster(self) -> tuple[float, float, int, int, np.ndarray]:
-        """(x0, y0, nx, ny, codes (nx, ny)): the region of each RASTER_M cell, or MIXED."""
+        """(x0, y0, nx, ny, codes (nx, ny)): per RASTER_M cell, its one region's code; where
+        one polygon's edge passes through the cell, MIXED - j (j = 0 the walls, k + 1
+        obstacle k); where several do, MIXED_SEVERAL."""
         x0, x1, y0, y1 = self.walls.bounds_m
         nx = math.ceil((x1 - x0) / RASTER_M) + 1
         ny = math.ceil((y1 - y0) / RASTER_M) + 1
@@ -106,13 +109,17 @@ class PolygonArena:
         codes = self.region_code_exact(gx, gy)
         # a cell is one region when no edge comes within half its diagonal of its centre
         reach = 0.5 * math.sqrt(2.0) * RASTER_M * (1.0 + 1e-6)
-        for poly in (self.walls, *self.obstacles):
-            codes[poly.boundary_distance_m(gx, gy) <= reach] = MIXED
+        near = np.zeros(codes.shape, dtype=np.int16)
+        for j, poly in enumerate((self.walls, *self.obstacles)):
+            crossed = poly.boundary_distance_m(gx, gy) <= reach
+            codes[crossed] = np.where(near[crossed] > 0, MIXED_SEVERAL, MIXED - j)
+            near[crossed] += 1
         codes.setflags(write=False)
         return x0, y0, nx, ny, codes
 
     def region_code(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """`region_code_exact`, through the raster (the same codes: tested)."""
+        """`region_code_exact`, through the raster (the same codes: tested). A point in a
+        cell that one polygon's edge crosses is tested against that polygon alone."""
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
         x0, y0, nx, ny, codes = self._raster
@@ -121,9 +128,18 @@ class PolygonArena:
         in_raster = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
         out = np.full(x.shape, OUTSIDE, dtype=np.int16)
         out[in_raster] = codes[ix[in_raster].astype(np.intp), iy[in_raster].astype(np.intp)]
-        mixed = out == MIXED
-        if mixed.any():
-            out[mixed] = self.region_code_exact(x[mixed], y[mixed])
+        mixed = out <= MIXED
+        if not mixed.any():
+            return out
+        for j in np.unique(out[mixed]).tolist():
+            at = out == j
+            if j == MIXED_SEVERAL:
+                out[at] = self.region_code_exact(x[at], y[at])
+            elif j == MIXED:  # the walls' edge, no obstacle near
+                out[at] = np.where(self.walls.contains(x[at], y[at]), FREE, OUTSIDE)
+            else:  # obstacle k = MIXED - j - 1's edge, inside the walls
+                k = MIXED - j - 1
+                out[at] = np.where(self.obstacles[k].contains(x[at], y[at]), k, FREE)
         return out
 
     def region_code_at(self, x: float, y: float) -> int:

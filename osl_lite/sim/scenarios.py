@@ -564,7 +564,8 @@ LAB_BOX_B = Box(-3.82, -3.36, 0.19, 0.87)  # the largest other empty region less
 LAB_FAN_BEHIND_M = 0.6  # fan 1's face behind the source along the axis, as -v1 [G]
 LAB_FAN2_UPSTREAM_M = 2.5  # fan 2 this far along the axis before the source, as -v1 [G]
 LAB_MQ3_CLEAN_AIR_ADC = 480.0  # the lab's MQ-3 reads 480-488 [data: Static/olfactionData]
-LAB_LASER_DROPOUT = 0.02  # beams without a return per scan [G: calibrated, docs/lab.md]
+LAB_LASER_DROPOUT = 0.0  # beams without a return per scan [G: calibrated, docs/lab.md]
+LAB_DETECTION_RANGE_M = 5.3  # the farthest first sightings of the fusion runs, 5.2 m [data]
 
 
 def _line_point(slope_deg: float, b_m: float, offset_m: float) -> tuple[float, float, float]:
@@ -639,6 +640,7 @@ def _lab_scenario(scenario_id: str, description: str, two_fans: bool) -> Scenari
             SensorParams().mq3, load_kohm=_load_for_clean_air(LAB_MQ3_CLEAN_AIR_ADC)
         ),
         laser=dataclasses.replace(SensorParams().laser, dropout_rate=LAB_LASER_DROPOUT),
+        camera=dataclasses.replace(SensorParams().camera, detection_range_m=LAB_DETECTION_RANGE_M),
     )
     base = Scenario(
         id=scenario_id,
