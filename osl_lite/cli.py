@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
+from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, FUSION_VERSIONS, SCENARIO_VERSIONS
 
 EXIT_USAGE = 2
 EXIT_FAILED = 1
@@ -295,10 +295,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--scenario-version",
         type=int,
-        choices=SCENARIO_VERSIONS,
-        default=DEFAULT_SCENARIO_VERSION,
-        help="the cells' scenarios: -v2, Farrell's meandering wind (default), or -v1, "
-        "each fan jet swinging rigidly (docs/plume.md)",
+        choices=FUSION_VERSIONS,
+        default=None,
+        help="the cells' scenarios: -v3, the lab's own arena (001's default, docs/lab.md), "
+        "-v2, Farrell's meandering wind (000's default), or -v1, each fan jet swinging "
+        "rigidly (docs/plume.md)",
     )
     _add_sim_camera(p)
 
@@ -739,7 +740,13 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         raise UsageError(
             f"unknown experiment '{args.experiment}': valid are {', '.join(EXPERIMENTS)}"
         )
-    experiment = EXPERIMENTS[args.experiment].at_version(args.scenario_version)
+    experiment = EXPERIMENTS[args.experiment]
+    if args.scenario_version is None:
+        args.scenario_version = experiment.default_version
+    try:
+        experiment = experiment.at_version(args.scenario_version)
+    except ValueError as exc:
+        raise UsageError(f"--scenario-version: {exc}") from None
     config_file = _read_config(args.config)
     # every cell's setup is checked before the first trial runs
     cells = []

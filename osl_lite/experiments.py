@@ -13,8 +13,9 @@ The six trace methods are the two experts (moth, bayes) and the four networks tr
 them (fnn-moth, lstm-moth, fnn-bayes, lstm-bayes; models_onnx/).
 
 The cells are written on the -v1 scenarios; `Experiment.at_version(2)` runs the same cells
-on the -v2 ones (Farrell's meandering wind, sim/scenarios.py), which `osl-lite experiment`
-does unless told `--scenario-version 1`.
+on the -v2 ones (Farrell's meandering wind, sim/scenarios.py), `at_version(3)` 001's on the
+lab's own arena (docs/lab.md). `osl-lite experiment` runs an experiment's default version
+(-v3 for 001's, -v2 for 000's) unless told `--scenario-version N`.
 """
 
 from __future__ import annotations
@@ -22,8 +23,9 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-SCENARIO_VERSIONS = (1, 2)
-DEFAULT_SCENARIO_VERSION = 2  # the meandering wind of issue 9 (docs/plume.md)
+SCENARIO_VERSIONS = (1, 2)  # the versions every paper's arena has
+DEFAULT_SCENARIO_VERSION = 2  # the meandering wind (docs/plume.md)
+FUSION_VERSIONS = (1, 2, 3)  # 001's arena has a -v3 too: the lab's own (docs/lab.md)
 
 
 @dataclass(frozen=True)
@@ -44,11 +46,16 @@ class Experiment:
     description: str
     cells: tuple[tuple[str, str], ...]  # (scenario id, method)
     paper: dict[tuple[str, str], PaperRow]
+    versions: tuple[int, ...] = SCENARIO_VERSIONS  # the scenario versions its cells have
+    default_version: int = DEFAULT_SCENARIO_VERSION  # what `osl-lite experiment` runs
 
     def at_version(self, version: int) -> Experiment:
         """The same cells on the scenarios' -v{version}; the paper's rows carry over."""
-        if version not in SCENARIO_VERSIONS:
-            raise ValueError(f"scenario version must be one of {SCENARIO_VERSIONS}, got {version}")
+        if version not in self.versions:
+            raise ValueError(
+                f"{self.id} has scenario versions {', '.join(map(str, self.versions))}, "
+                f"not {version}"
+            )
 
         def moved(scenario_id: str) -> str:
             return scenario_id.removesuffix("-v1") + f"-v{version}"
@@ -77,6 +84,8 @@ FUSION_TABLE3 = Experiment(
         ("fusion-turbulent-v1", "vision"): PaperRow(1, 5, 180.6, 13.7),
         ("fusion-turbulent-v1", "fusion"): PaperRow(5, 5, 101.6, 7.8),
     },
+    versions=FUSION_VERSIONS,
+    default_version=3,  # the lab's own arena (docs/lab.md)
 )
 
 # Beyond the papers (docs/fusion-bayes.md): 001's fusion with 000's Bayesian map, beside
@@ -90,6 +99,8 @@ FUSION_BAYES = Experiment(
         for method in ("olfaction", "vision", "fusion", "fusion-bayes")
     ),
     paper=FUSION_TABLE3.paper,
+    versions=FUSION_VERSIONS,
+    default_version=3,
 )
 
 # 000 Table II: 10 real tests per method, source (-1, 5), tests 1-5 from (-0.7, 2) and

@@ -11,8 +11,8 @@ from osl_lite.sim.plume_stats import circular_std_deg, scenario_statistics
 from osl_lite.sim.scenarios import (
     SCENARIOS,
     V1_SCENARIOS,
-    V3_SCENARIOS,
     V2_RELEASE_RATE_HZ,
+    V3_SCENARIOS,
     get_scenario,
     make_wind,
 )

@@ -1,0 +1,75 @@
+"""The -v3 scenarios: 001's arena as the lab's one-fan runs show it (docs/lab.md)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from osl_lite.sim.polygon_arena import PolygonArena
+from osl_lite.sim.scenarios import (
+    LAB_AXIS_DEG,
+    LAB_CENTRE_LOWER,
+    LAB_CENTRE_UPPER,
+    LAB_MQ3_CLEAN_AIR_ADC,
+    get_scenario,
+)
+from osl_lite.sim.sensors import clean_air_adc_counts
+
+V3_IDS = ("fusion-laminar-v3", "fusion-turbulent-v3")
+
+
+@pytest.mark.parametrize("scenario_id", V3_IDS)
+def test_the_walls_lie_along_the_labs_centre_strip_3_3_m_apart(scenario_id):
+    s = get_scenario(scenario_id)
+    assert isinstance(s.arena, PolygonArena)
+    walls = s.arena.walls
+    lower, right, upper, left = walls.edges.tolist()  # counter-clockwise from the lower left
+    for edge, (slope_deg, _) in ((lower, LAB_CENTRE_LOWER), (upper, LAB_CENTRE_UPPER)):
+        angle = math.degrees(math.atan2(edge[3] - edge[1], edge[2] - edge[0])) % 180.0
+        assert angle == pytest.approx(slope_deg % 180.0, abs=1e-9)
+    for edge in (right, left):  # the end walls stand across the axis
+        angle = math.degrees(math.atan2(edge[3] - edge[1], edge[2] - edge[0])) % 180.0
+        assert angle == pytest.approx(LAB_AXIS_DEG + 90.0, abs=1e-9)
+    # 3.3 m across at the middle of the strip, as 001's arena
+    ux, uy = math.cos(math.radians(LAB_AXIS_DEG)), math.sin(math.radians(LAB_AXIS_DEG))
+    across = s.arena.cast_rays(0.0, 1.0, np.array([math.atan2(ux, -uy)]), 10.0)[0]
+    back = s.arena.cast_rays(0.0, 1.0, np.array([math.atan2(-ux, uy)]), 10.0)[0]
+    assert across + back == pytest.approx(3.3, abs=0.03)
+
+
+@pytest.mark.parametrize("scenario_id", V3_IDS)
+def test_the_source_starts_and_the_labs_scale(scenario_id):
+    s = get_scenario(scenario_id)
+    assert s.source_xy_m == (3.0, 1.5)
+    assert s.arena.region_code_at(3.0, 1.5) == -1  # free
+    v1 = get_scenario(scenario_id.replace("-v3", "-v1"))
+    assert s.starts == v1.starts  # Table 2's, within 0.02 m of the lab's
+    assert clean_air_adc_counts(s.sensors.mq3) == pytest.approx(LAB_MQ3_CLEAN_AIR_ADC, abs=0.5)
+    m = s.meander
+    a = s.arena
+    assert (m.x_min_m, m.y_min_m) <= (a.x_min_m, a.y_min_m)
+    assert (m.x_max_m, m.y_max_m) >= (a.x_max_m, a.y_max_m)
+    assert not s.collision_ends_trial
+
+
+def test_fan_1_blows_back_along_the_axis_and_fan_2_across_it():
+    laminar, turbulent = (get_scenario(i) for i in V3_IDS)
+    (fan1,) = laminar.fans
+    assert math.degrees(fan1.heading_rad) % 360.0 == pytest.approx(LAB_AXIS_DEG + 180.0)
+    assert math.dist((fan1.x_m, fan1.y_m), (3.0, 1.5)) == pytest.approx(0.6)
+    fan2 = turbulent.fans[1]
+    assert math.degrees(fan2.heading_rad - fan1.heading_rad) % 360.0 == pytest.approx(
+        270.0, abs=1.0
+    )
+    # fan 2's body stands on the lower wall; the laminar arena has one obstacle fewer
+    assert len(turbulent.arena.obstacles) == len(laminar.arena.obstacles) + 1
+    body = turbulent.arena.obstacles[-1]
+    lower = turbulent.arena.walls.edges[0]
+    v = np.array(body.vertices_m)
+    t = np.array([lower[2] - lower[0], lower[3] - lower[1]])
+    t /= np.linalg.norm(t)
+    offsets = (v[:, 0] - lower[0]) * -t[1] + (v[:, 1] - lower[1]) * t[0]
+    assert offsets.min() == pytest.approx(0.0, abs=1e-9)
+    assert offsets.max() == pytest.approx(0.2, abs=1e-9)
