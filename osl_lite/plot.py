@@ -439,6 +439,24 @@ def _draw_fans(ax, scenario, small: bool) -> set[tuple[float, float, float, floa
 def _draw_arena(ax, arena, fan_bodies: set[tuple[float, float, float, float]]) -> None:
     """The walls and every box that is not a fan's body, filled grey."""
     patches = _matplotlib().patches
+    if not isinstance(arena, Arena):  # a polygon arena: its walls and obstacles as drawn
+        ax.add_patch(
+            patches.Polygon(
+                arena.wall_polygon().vertices_m, fill=False, lw=1.5, edgecolor=BLACK, zorder=2
+            )
+        )
+        for obstacle in arena.obstacle_polygons():
+            ax.add_patch(
+                patches.Polygon(
+                    obstacle.vertices_m,
+                    facecolor=BOX_GREY,
+                    edgecolor=BLACK,
+                    lw=0.8,
+                    zorder=2,
+                    gid="box",
+                )
+            )
+        return
     ax.add_patch(
         patches.Rectangle(
             (arena.x_min_m, arena.y_min_m),

@@ -4,7 +4,8 @@
   heading control, robot limits; vision inference excluded, it runs in its own thread
   on the robot) over every step of simulated fusion searches: p50, p99, max.
 - sim_realtime_factor: simulated seconds per wall second for fusion trials on one core,
-  the whole loop included (simulator physics, sensors, controller).
+  the whole loop included (simulator physics, sensors, controller); sim_realtime_factor_v3
+  the same trials on the lab's polygon arena (fusion-turbulent-v3), in the same run.
 
 - policy: the learned policies' query time through onnxruntime (fnn_us, lstm_us) and as
   a plain numpy forward pass (numpy_fnn_us, numpy_lstm_us), batch 1, and one step of
@@ -38,12 +39,22 @@ from osl_lite.sim.env import OslEnv
 from osl_lite.sim.scenarios import get_scenario
 from osl_lite.trials import controller_config_for
 
-BENCH_SCENARIO = "fusion-turbulent-v2"  # the meandering wind (issue 9: factor >= 100)
+BENCH_SCENARIO = "fusion-turbulent-v2"  # the meandering wind (factor >= 100)
+BENCH_SCENARIO_V3 = "fusion-turbulent-v3"  # the lab's polygon arena (docs/lab.md)
 BENCH_SEEDS = (0, 1, 2, 3, 4)  # one trial from each start pose
 
 
 def bench_fusion_trials() -> dict:
-    scenario = get_scenario(BENCH_SCENARIO)
+    """The figures of `_fusion_trials` on BENCH_SCENARIO, and the factor on -v3 beside it."""
+    results = _fusion_trials(BENCH_SCENARIO)
+    v3 = _fusion_trials(BENCH_SCENARIO_V3)
+    results["sim_realtime_factor_v3"] = v3["sim_realtime_factor"]
+    results["sim_trials_v3"] = v3["sim_trials"]
+    return results
+
+
+def _fusion_trials(scenario_id: str) -> dict:
+    scenario = get_scenario(scenario_id)
     config = controller_config_for(scenario, {})
     step_ns: list[int] = []
     simulated_s = 0.0
@@ -63,7 +74,7 @@ def bench_fusion_trials() -> dict:
         "controller_step_us": percentiles_us(step_ns),
         "sim_realtime_factor": round(simulated_s / wall_s, 1),
         "sim_trials": {
-            "scenario": BENCH_SCENARIO,
+            "scenario": scenario_id,
             "method": "fusion",
             "seeds": list(BENCH_SEEDS),
             "simulated_s": round(simulated_s, 1),
