@@ -19,11 +19,11 @@ from pathlib import Path
 from typing import Any
 
 from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
+from osl_lite.onnx.models import DETECTOR_FILE
 
 EXIT_USAGE = 2
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
-SHIPPED_DETECTOR = "plume_detector.onnx"  # detector.SHIPPED_MODEL, named in the help
 
 DESCRIPTION = """\
 Odour source localization for a Turtlebot3 (vision and olfaction fusion, and the
@@ -110,7 +110,7 @@ def _add_sim_camera(p: argparse.ArgumentParser) -> None:
         "--detector",
         type=Path,
         metavar="MODEL",
-        help=f"YOLO export in ONNX for --camera rendered (default: models_onnx/{SHIPPED_DETECTOR})",
+        help=f"YOLO export in ONNX for --camera rendered (default: models_onnx/{DETECTOR_FILE})",
     )
 
 
@@ -343,12 +343,19 @@ def build_parser() -> argparse.ArgumentParser:
         "--detector",
         type=Path,
         metavar="MODEL",
-        help=f"YOLO export in ONNX for --camera (default: models_onnx/{SHIPPED_DETECTOR})",
+        help=f"YOLO export in ONNX for --camera (default: models_onnx/{DETECTOR_FILE})",
     )
     p.add_argument(
         "--detector-layout",
         default="auto",
         help="its output layout: auto, yolov5, yolov7-grid, yolov7-end2end, yolov8, yolov8-nms",
+    )
+    p.add_argument(
+        "--detector-max-mb",
+        type=_bounded_int(1, 1 << 16),
+        default=256,
+        metavar="MB",
+        help="the largest detector model file read, in MiB (default 256)",
     )
     p.add_argument(
         "--detector-resize",
@@ -513,7 +520,8 @@ def _scenario(scenario_id: str, overrides: dict[str, Any]):
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
-    from osl_lite.outputs import check_writable_dir
+    from osl_lite.controller import Controller
+    from osl_lite.outputs import check_destination, check_writable_dir
     from osl_lite.trials import controller_config_for, run_trial_logged
 
     config_file = _read_config(args.config)
@@ -522,9 +530,12 @@ def cmd_sim(args: argparse.Namespace) -> int:
     _check_rendered(scenario)
     _check_start(args.start, scenario)
     config = controller_config_for(scenario, config_file.controller)
+    Controller(config, args.method)  # a learned method's model checked before --out is made
     check_writable_dir(args.out, "--out")
-    args.out.mkdir(parents=True, exist_ok=True)
     log_path = args.out / "steps.csv"
+    for name in (log_path, args.out / "trajectory.png"):
+        check_destination(name, "--out")
+    args.out.mkdir(parents=True, exist_ok=True)
     result, report = run_trial_logged(
         scenario, args.method, config, args.seed, args.start, log_path
     )
@@ -913,17 +924,18 @@ def _camera(args: argparse.Namespace):
         if args.detector is not None:
             raise UsageError("--detector needs --camera SOURCE")
         return None
-    from osl_lite.hw.camera import CameraVision
-    from osl_lite.perception.detector import (
-        SHIPPED_MODEL,
-        ModelRefused,
-        PlumeDetector,
-        sidecar_options,
-    )
+    from osl_lite.hw.camera import CameraVision, check_source
+    from osl_lite.inputs import InputError
+    from osl_lite.onnx.models import detector_model
+    from osl_lite.perception.detector import ModelRefused, PlumeDetector, sidecar_options
 
+    try:
+        check_source(args.camera)  # a file must be a regular one: a FIFO would hang OpenCV
+    except InputError as exc:
+        raise UsageError(f"--camera: {exc}") from None
     model = args.detector
     if model is None:
-        model = SHIPPED_MODEL
+        model = detector_model()
         if not model.is_file():
             raise UsageError(
                 f"--camera {args.camera}: no plume detector model at {model} (none is shipped "
@@ -935,7 +947,7 @@ def _camera(args: argparse.Namespace):
             options["layout"] = args.detector_layout
         if args.detector_resize != "letterbox":
             options["resize"] = args.detector_resize
-        detector = PlumeDetector(model, **options)
+        detector = PlumeDetector(model, max_bytes=args.detector_max_mb << 20, **options)
     except ModelRefused as exc:
         raise UsageError(f"--detector {model}: {exc}") from None
     return CameraVision(args.camera, detector)

@@ -38,6 +38,7 @@ from osl_lite.arbiter import BEHAVIOURS, METHOD_TABLES
 from osl_lite.config import ControllerConfig, Motion
 from osl_lite.controller import Controller
 from osl_lite.loop import SimBackend, run_loop
+from osl_lite.outputs import check_destination
 from osl_lite.params import ConfigError, override
 from osl_lite.sim.env import OUTCOMES, OslEnv
 from osl_lite.sim.scenarios import Scenario, get_scenario
@@ -179,6 +180,7 @@ def run_trial_logged(
     partial = log_path.with_name(f".{log_path.name}.{os.getpid()}.tmp")
     try:
         outcome = run_trial(scenario, method, config, seed, start, str(partial), log_factory)
+        check_destination(log_path, "--logs")  # never renamed over a device or a FIFO
         os.replace(partial, log_path)
     finally:
         partial.unlink(missing_ok=True)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from onnx_models import TensorProto, constant_model, helper, onnx
 
+from osl_lite.onnx.wire import read_model
 from osl_lite.perception.detector import (
     Detection,
     FrameRefused,
@@ -20,7 +21,6 @@ from osl_lite.perception.detector import (
     stretch,
     to_frame,
 )
-from osl_lite.perception.onnx_ops import OnnxOp, model_ops
 
 NET = 320  # network input S x S [px]
 N = cells((NET, NET))  # 2100
@@ -286,7 +286,7 @@ def test_bad_files_and_arguments_refused(tmp_path):
     garbage.write_bytes(b"\xff\xff\xff\xff not protobuf")
     with pytest.raises(ModelRefused, match="not an ONNX model"):
         PlumeDetector(garbage)
-    with pytest.raises(ModelRefused, match="No such file"):
+    with pytest.raises(ModelRefused, match="no such detector model"):
         PlumeDetector(tmp_path / "missing.onnx")
     path = _e2e(tmp_path)
     for kwargs, why in (
@@ -326,19 +326,19 @@ def test_op_reader_agrees_with_onnx(tmp_path):
     )
     branch = helper.make_node("If", ["c"], ["y"], then_branch=then_graph, else_branch=else_graph)
     path = _e2e(tmp_path, extra_nodes=(branch,), domains=(("com.microsoft", 1),))
-    ops, domains = model_ops(path.read_bytes())
+    read = read_model(path.read_bytes())
     model = onnx.load(str(path))
 
     def walk(graph):
         for node in graph.node:
+            yield (node.domain, node.op_type)
             for attribute in node.attribute:
                 for sub in [attribute.g] if attribute.HasField("g") else list(attribute.graphs):
                     yield from walk(sub)
-            yield OnnxOp(node.op_type, node.domain)
 
-    assert ops == list(walk(model.graph))
-    assert OnnxOp("Sigmoid", "com.microsoft") in ops
-    assert domains == {o.domain for o in model.opset_import}
+    assert sorted(read.nodes) == sorted(walk(model.graph))
+    assert ("com.microsoft", "Sigmoid") in read.nodes
+    assert set(read.opset_domains) == {o.domain for o in model.opset_import}
 
 
 def test_a_sidecar_sets_the_detector(tmp_path):

@@ -3,6 +3,8 @@ every n-th frame, the stale rule, a source that never opens and one that dies.""
 
 from __future__ import annotations
 
+import time
+
 import cv2
 import numpy as np
 import pytest
@@ -51,6 +53,9 @@ def test_file_source_every_nth_frame_then_reported_once(tmp_path, caplog):
     detector = CountingDetector()
     camera = CameraVision(str(video), detector, CaptureParams(detect_every=3))
     camera.start()
+    time.sleep(0.3)
+    assert camera.frames_captured == 0  # a clip waits for the search's first step
+    assert camera.take() is None  # the first step: the clip plays, at its frame rate
     camera._thread.join(10.0)
     assert not camera.running
     assert camera.frames_captured == 10

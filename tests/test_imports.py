@@ -25,6 +25,11 @@ FORBIDDEN: tuple[tuple[str, str, str], ...] = (
     ("osl_lite.planners", "osl_lite.sim", "a planner reads only the Percept"),
     ("osl_lite.hw", "osl_lite.sim", "the robot code never runs the simulator"),
     ("osl_lite.hw", "osl_lite.emulator", "the emulator drives hw's devices, not the reverse"),
+    # the ONNX layer reads, checks and opens models; the kinds that use it are above it
+    ("osl_lite.onnx", "osl_lite.policy", "the ONNX layer is below the policy"),
+    ("osl_lite.onnx", "osl_lite.perception", "the ONNX layer is below the detector"),
+    ("osl_lite.onnx", "osl_lite.hw", "the ONNX layer reads files, not devices"),
+    ("osl_lite.onnx", "osl_lite.sim", "the ONNX layer is the robot's as much as the sim's"),
 )
 
 # (module, the only modules allowed to import it, why)
@@ -44,6 +49,11 @@ ONLY_FROM: tuple[tuple[str, frozenset[str], str], ...] = (
     ),
     ("picamera2", frozenset({"osl_lite.hw.camera"}), "the Pi camera stack is the camera's"),
     ("ray", frozenset({"osl_lite.cluster"}), "one module alone imports ray (the cluster extra)"),
+    (
+        "onnxruntime",
+        frozenset({"osl_lite.onnx.session"}),
+        "one session factory (osl_lite/onnx/session.py) opens every model",
+    ),
     (
         "onnx",
         frozenset({"osl_lite.bench.yolov8n_graph"}),
@@ -116,7 +126,13 @@ def violations(arrows=ARROWS) -> list[str]:
 def test_every_module_is_parsed():
     names = {module_name(path) for path in MODULES}
     # the packages the rules name exist, so a rule cannot pass by matching nothing
-    for package in ("osl_lite.perception", "osl_lite.planners", "osl_lite.hw", "osl_lite.sim"):
+    for package in (
+        "osl_lite.perception",
+        "osl_lite.planners",
+        "osl_lite.hw",
+        "osl_lite.sim",
+        "osl_lite.onnx",
+    ):
         assert package in names
     assert "osl_lite.hw.transport" in names
 
@@ -131,6 +147,8 @@ def test_pyserial_and_onnx_are_imported_where_the_rules_allow():
     assert "serial" in {target for target, _ in imports_of(transport)}
     builder = PACKAGE / "bench" / "yolov8n_graph.py"
     assert "onnx" in {target for target, _ in imports_of(builder)}
+    session = PACKAGE / "onnx" / "session.py"
+    assert "onnxruntime" in {target for target, _ in imports_of(session)}
 
 
 @pytest.mark.parametrize(

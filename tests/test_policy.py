@@ -278,7 +278,10 @@ def _edit_sidecar(path: Path, edit) -> None:
         (lambda d: d["input"].update(shape=[1, 9]), "input shape is [1, 9]"),
         (lambda d: d["output"].update(dtype="float64"), "output dtype is 'float64'"),
         (lambda d: d["normalisation"]["state_std"].pop(), "state_std must be 8 finite"),
-        (lambda d: d["normalisation"]["command_std"].__setitem__(0, 0.0), "must be > 0"),
+        (
+            lambda d: d["normalisation"]["command_std"].__setitem__(0, 0.0),
+            "must be in [1e-06, 1e+06]",
+        ),
         (
             lambda d: d["input"].update(name="obs"),
             "the model's inputs are ['state'], the sidecar's ['obs']",
@@ -355,7 +358,7 @@ def test_a_model_with_a_non_standard_domain_is_refused(tmp_path):
 
     nodes = [helper.make_node("EfficientNMS_TRT", ["state"], ["command"], domain="TRT")]
     path = _bad_model(tmp_path, "trt", nodes, opset_domains=(("", 17), ("TRT", 1)))
-    with pytest.raises(ContractError, match="non-standard op domain 'TRT'"):
+    with pytest.raises(ContractError, match="TensorRT plugin"):
         PolicyModel.load(path)
 
 
@@ -399,12 +402,12 @@ def test_a_file_that_is_not_onnx_is_refused(model_copy):
 
 def test_the_op_reader_lists_what_onnx_lists():
     onnx = pytest.importorskip("onnx")
-    from osl_lite.policy.onnx_ops import read_ops
+    from osl_lite.onnx.wire import read_model
 
     for name in MODELS:
         path = models_dir() / f"{name}.onnx"
         proto = onnx.load(str(path))
-        ops = read_ops(path.read_bytes())
+        ops = read_model(path.read_bytes())
         assert ops.nodes == tuple((n.domain, n.op_type) for n in proto.graph.node)
 
 

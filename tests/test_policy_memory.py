@@ -167,7 +167,7 @@ def _with_m(data: dict) -> None:
         (_with_m, "memory must be an object with exactly"),
         (
             lambda d: (_with_m(d), d.update(memory={**PARAMS.to_dict(), "period_s": -0.1})),
-            "memory's values must be finite numbers > 0",
+            "memory.period_s must be a number in [0.01, 1] s, got -0.1",
         ),
         (lambda d: d.update(memory=PARAMS.to_dict()), "a memory object, but state_names has no M"),
         (lambda d: d["state_names"].extend(MEMORY_NAMES[:3]), "state_names is"),

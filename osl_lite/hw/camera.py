@@ -16,6 +16,15 @@ wheels). A source that fails to open, or stops delivering (read_failures_allowed
 in a row fail, the end of a file), is reported once in the log and in `error`, the
 thread ends, and the search goes on without vision: take() returns None from then on.
 
+A path that exists must be a regular file or a device (`check_source`: a FIFO would
+hang OpenCV's open). A video file is read at its own frame rate from the first take(),
+the search's first step: a clip is the camera of that search, not decoded whole
+while the ports open. A stream is opened and read with FFmpeg's timeouts
+(open_timeout_s, read_timeout_s); a source that has delivered no frame for stall_s
+(it stopped answering, a server SIGSTOP'd, one that accepts and never sends) is
+reported once, in the log and in `error`, by the control side itself (take() never
+waits on the worker), and vision ends: the search goes on without it.
+
 The detection ORT runs releases the GIL (runtime.md section 2), so the control loop in
 the main thread is not held up by it. Counters for run.json: frames_captured,
 frames_detected, detections (boxes of every processed frame), frames_refused.
@@ -24,15 +33,18 @@ frames_detected, detections (boxes of every processed frame), frames_refused.
 from __future__ import annotations
 
 import logging
+import os
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Protocol
 
 import cv2
 import numpy as np
 
+from osl_lite.inputs import check_regular
 from osl_lite.params import Params, param
 from osl_lite.perception.detector import Detection, FrameRefused, plume_box
 from osl_lite.types import PlumeBox, VisionSample
@@ -56,6 +68,9 @@ class CaptureParams(Params):
     read_failures_allowed: int = param(5, "reads", 1, 1000, "[G] then the camera is gone")
     frame_width_px: int = param(640, "px", 16, 8192, "[001] 640x480 frames")
     frame_height_px: int = param(480, "px", 16, 8192, "[001] 640x480 frames")
+    open_timeout_s: float = param(5.0, "s", 0.1, 60.0, "[G] FFmpeg's open timeout, a stream")
+    read_timeout_s: float = param(2.0, "s", 0.1, 60.0, "[G] FFmpeg's read timeout, a stream")
+    stall_s: float = param(3.0, "s", 0.2, 60.0, "[G] no frame this long: the camera is gone")
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,16 +82,36 @@ class Published:
     seq: int
 
 
+def check_source(source: str) -> None:
+    """InputError unless SOURCE is an index, picamera2, a URL, or a path naming a
+    regular file or a device (a FIFO, a folder or a link loop is refused)."""
+    if source.isdigit() or source == PICAMERA2 or "://" in source:
+        return
+    check_regular(Path(source), "video file", allow_devices=True)
+
+
 class _OpenCvSource:
     def __init__(self, source: str, p: CaptureParams) -> None:
         target: int | str = int(source) if source.isdigit() else source
-        self.capture = cv2.VideoCapture(target)
+        self.is_file = isinstance(target, str) and os.path.isfile(target)
+        timeouts = [
+            cv2.CAP_PROP_OPEN_TIMEOUT_MSEC,
+            int(p.open_timeout_s * 1000),
+            cv2.CAP_PROP_READ_TIMEOUT_MSEC,
+            int(p.read_timeout_s * 1000),
+        ]
+        if isinstance(target, str) and "://" in target:
+            self.capture = cv2.VideoCapture(target, cv2.CAP_FFMPEG, timeouts)
+        else:
+            self.capture = cv2.VideoCapture(target)
         if not self.capture.isOpened():
             self.capture.release()
             raise OSError("OpenCV cannot open it")
         if isinstance(target, int):  # a device: ask for the frame size; files keep theirs
             self.capture.set(cv2.CAP_PROP_FRAME_WIDTH, p.frame_width_px)
             self.capture.set(cv2.CAP_PROP_FRAME_HEIGHT, p.frame_height_px)
+        fps = self.capture.get(cv2.CAP_PROP_FPS) if self.is_file else 0.0
+        self.frame_period_s = 1.0 / fps if self.is_file and 1.0 <= fps <= 1000.0 else 1.0 / 30
 
     def read(self) -> np.ndarray | None:
         ok, frame = self.capture.read()
@@ -144,14 +179,18 @@ class CameraVision:
         self._taken_seq = 0
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        self._taking = threading.Event()  # the search has begun: a file plays from here
+        self._last_frame_s: float | None = None  # clock() of the last frame, or of start()
 
     # ---------------------------------------------------------------- control side
     def start(self) -> None:
+        self._last_frame_s = time.monotonic()
         self._thread = threading.Thread(target=self._run, daemon=True, name="camera")
         self._thread.start()
 
     def stop(self, timeout_s: float = 2.0) -> None:
         self._stop.set()
+        self._taking.set()  # a file waiting for the search's start wakes up to stop
         if self._thread is not None:
             self._thread.join(timeout_s)
 
@@ -162,6 +201,10 @@ class CameraVision:
     def take(self, origin_s: float = 0.0) -> VisionSample | None:
         """The newest result not handed out yet, in search time t = capture - origin_s;
         None when there is none or it is older than max_age_s."""
+        if not self._taking.is_set():  # the search's first step: the stall timer restarts
+            self._last_frame_s = time.monotonic()
+            self._taking.set()
+        self._check_stalled()
         with self._lock:
             latest = self._latest
             if latest is None or latest.seq == self._taken_seq:
@@ -180,9 +223,26 @@ class CameraVision:
             "camera_error": self.error,
         }
 
+    def _check_stalled(self) -> None:
+        """Vision ends, reported once, when the source has delivered no frame for stall_s
+        (wall time: the worker is blocked in a read, or the source never answered)."""
+        last = self._last_frame_s
+        if self.error or last is None or not self.running:
+            return
+        quiet_s = time.monotonic() - last
+        if quiet_s > self.params.stall_s:
+            self._fail(
+                f"stalled: no frame for {quiet_s:.1f} s (limit {self.params.stall_s} s) after "
+                f"{self.frames_captured} frames"
+            )
+            self._stop.set()
+
     # ---------------------------------------------------------------- worker side
     def _fail(self, reason: str) -> None:
-        self.error = reason
+        with self._lock:
+            if self.error:  # reported once: the first reason stays
+                return
+            self.error = reason
         log.error("camera %s: %s; the search goes on without vision", self.source, reason)
 
     def _run(self) -> None:
@@ -193,8 +253,18 @@ class CameraVision:
             self._fail(f"cannot open: {exc}")
             return
         failures = 0
+        period_s = (
+            getattr(source, "frame_period_s", 0.0) if getattr(source, "is_file", False) else 0.0
+        )
         try:
+            if period_s:  # a clip plays from the search's first step, at its own rate
+                self._taking.wait()
+                played_from_s = time.monotonic()
             while not self._stop.is_set():
+                if period_s:
+                    due_s = played_from_s + self.frames_captured * period_s
+                    self._stop.wait(max(0.0, due_s - time.monotonic()))
+                    self._last_frame_s = time.monotonic()
                 frame = source.read()
                 if frame is None:
                     failures += 1
@@ -207,6 +277,7 @@ class CameraVision:
                     continue
                 failures = 0
                 capture_s = self.clock()
+                self._last_frame_s = time.monotonic()
                 self.frames_captured += 1
                 if (self.frames_captured - 1) % p.detect_every == 0:
                     self._detect(frame, capture_s)

@@ -40,7 +40,7 @@ speed-up, runtime.md section 2, and the control loop shares the cores).
 
 from __future__ import annotations
 
-import json
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -48,15 +48,19 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import onnxruntime as ort
 
-from osl_lite.perception.onnx_ops import OnnxParseError, model_ops
-from osl_lite.shipped_models import shipped_models_dir
+from osl_lite.inputs import SIDECAR_MAX_BYTES, InputError, read_json
+from osl_lite.onnx.model_file import DETECTOR, OnnxRefused, read_model_file
+from osl_lite.onnx.models import detector_model
+from osl_lite.onnx.session import new_session, session_options
 from osl_lite.types import PlumeBox
 
-# The detector this project ships (trained on rendered frames, tools/train_detector.py):
-# models_onnx/ of the checkout, or the copy `pip install .` installed.
-SHIPPED_MODEL = shipped_models_dir() / "plume_detector.onnx"
+__all__ = ["SHIPPED_MODEL", "PlumeDetector", "session_options"]
+
+# The detector this project ships (trained on rendered frames, tools/train_detector.py),
+# as the models folder was when this module was imported (onnx/models.py
+# `detector_model()` asks again).
+SHIPPED_MODEL = detector_model()
 LAYOUTS: tuple[str, ...] = (
     "auto",
     "yolov5",
@@ -71,11 +75,7 @@ STRIDES_PX: tuple[int, ...] = (8, 16, 32)  # P3, P4, P5 of every YOLO export her
 PAD_GREY = 114  # the letterbox padding of yolov5 / v7 / ultralytics
 MAX_DETECTIONS = 300  # max_det of the exporters' predictors
 MAX_WH_PX = 7680.0  # ultralytics' class offset; NMSBoxesBatched does the same per class
-# Domains onnxruntime's CPU provider runs: the ONNX default, ONNX-ML, its own contrib ops.
-KNOWN_DOMAINS: frozenset[str] = frozenset({"", "ai.onnx", "ai.onnx.ml", "com.microsoft"})
-RANDOM_OPS: frozenset[str] = frozenset(
-    {"RandomNormal", "RandomNormalLike", "RandomUniform", "RandomUniformLike", "Multinomial"}
-)
+MAX_INPUT_PX = 2048  # a YOLO export's input side is 320 .. 1280; 8192^2 is 1.9 GB a frame
 FLOAT_INPUTS: dict[str, type] = {"tensor(float)": np.float32, "tensor(float16)": np.float16}
 
 
@@ -115,15 +115,27 @@ SIDECAR_OPTIONS = ("layout", "conf", "iou", "resize")  # what a sidecar's "detec
 
 def sidecar_options(model_path: str | Path) -> dict:
     """The detector settings a model's sidecar (MODEL.json beside MODEL.onnx) gives in its
-    "detector" table (layout, conf, iou, resize); {} without a sidecar."""
+    "detector" table (layout, conf, iou, resize), each of its type; {} without a sidecar.
+    ModelRefused (one line) for a sidecar that cannot be read or a value of a wrong type;
+    PlumeDetector checks the values' ranges."""
     sidecar = Path(model_path).with_suffix(".json")
-    if not sidecar.is_file():
+    if not sidecar.exists() and not sidecar.is_symlink():
         return {}
     try:
-        table = json.loads(sidecar.read_text(encoding="utf-8")).get("detector", {})
-    except (OSError, ValueError, AttributeError) as exc:
-        raise ModelRefused(f"{sidecar}: not a readable sidecar ({exc})") from None
-    return {key: table[key] for key in SIDECAR_OPTIONS if key in table}
+        data = read_json(sidecar, "sidecar", SIDECAR_MAX_BYTES)
+    except InputError as exc:
+        raise ModelRefused(f"not a readable sidecar ({exc})") from None
+    table = data.get("detector", {}) if isinstance(data, dict) else None
+    if not isinstance(table, dict):
+        raise ModelRefused(f'{sidecar}: "detector" must be a table of {list(SIDECAR_OPTIONS)}')
+    options = {key: table[key] for key in SIDECAR_OPTIONS if key in table}
+    for key, value in options.items():
+        numeric = key in ("conf", "iou")
+        if numeric and (isinstance(value, bool) or not isinstance(value, int | float)):
+            raise ModelRefused(f"{sidecar}: detector.{key} must be a number, got {value!r}")
+        if not numeric and not isinstance(value, str):
+            raise ModelRefused(f"{sidecar}: detector.{key} must be a string, got {value!r}")
+    return options
 
 
 def plume_box(detections: list[Detection], plume_class: int, width_px: int) -> PlumeBox | None:
@@ -213,32 +225,6 @@ def identify_layout(
     )
 
 
-def check_ops(data: bytes) -> None:
-    """ModelRefused for a TensorRT plugin, a random-number op or an unknown op domain."""
-    try:
-        ops, domains = model_ops(data)
-    except OnnxParseError as exc:
-        raise ModelRefused(f"not an ONNX model ({exc})") from None
-    for op in ops:
-        if "TRT" in op.op_type or op.domain.upper() == "TRT":
-            raise ModelRefused(
-                f"op {op.domain}::{op.op_type} is a TensorRT plugin that only TensorRT runs; "
-                f"export yolov7 with --grid (or --grid --end2end --max-wh 640 for ONNX Runtime "
-                f"NMS), ultralytics with format=onnx"
-            )
-        if op.op_type in RANDOM_OPS:
-            raise ModelRefused(
-                f"op {op.op_type} draws random numbers, so the boxes would be random (a dynamo "
-                f"export of yolov7's TRT NMS does this); export with dynamo=False"
-            )
-    unknown = sorted({op.domain for op in ops} - KNOWN_DOMAINS) or sorted(domains - KNOWN_DOMAINS)
-    if unknown:
-        raise ModelRefused(
-            f"op domain {unknown[0]!r} is not one onnxruntime runs (valid: the default ONNX "
-            f"domain, ai.onnx.ml, com.microsoft)"
-        )
-
-
 def _sigmoid(x: np.ndarray) -> np.ndarray:
     return 1.0 / (1.0 + np.exp(-x))
 
@@ -303,16 +289,32 @@ def suppress(boxes: np.ndarray, iou: float) -> np.ndarray:
     return boxes[keep]
 
 
-def session_options(threads: int) -> ort.SessionOptions:
-    """onnxruntime for a Raspberry Pi: sequential, full optimisation, no spinning."""
-    options = ort.SessionOptions()
-    options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
-    options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
-    options.intra_op_num_threads = threads
-    options.inter_op_num_threads = 1
-    options.add_session_config_entry("session.intra_op.allow_spinning", "0")
-    options.log_severity_level = 3  # errors only: a warning per unused initializer is noise
-    return options
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())[:300]
+
+
+def layout_fits(
+    layout: str, outputs: Sequence[tuple[int | None, ...]], size_hw: tuple[int, int]
+) -> bool:
+    """Whether output shapes can be read as `layout` (module table) for an input of
+    size_hw: a dimension the layout reads must be known and right (a symbolic batch or
+    box count may stay symbolic)."""
+    n = cells(size_hw)
+    if layout == "yolov7-raw":
+        return len(outputs) == 3 and all(len(s) == 5 and s[1] == 3 and s[4] for s in outputs)
+    if len(outputs) != 1:
+        return False
+    shape = outputs[0]
+    if layout == "yolov7-end2end":
+        return len(shape) == 2 and shape[1] == 7
+    if len(shape) != 3:
+        return False
+    _, rows, cols = shape
+    if layout in ("yolov5", "yolov7-grid"):
+        return rows == 3 * n and cols is not None and cols >= 6
+    if layout == "yolov8":
+        return cols == n and rows is not None and rows >= 5
+    return cols == 6  # yolov8-nms
 
 
 def _one_line(exc: BaseException) -> str:
@@ -320,7 +322,12 @@ def _one_line(exc: BaseException) -> str:
 
 
 class PlumeDetector:
-    """A YOLO export as a plume detector (module docstring). `detect(bgr)` -> Detections."""
+    """A YOLO export as a plume detector (module docstring). `detect(bgr)` -> Detections.
+
+    `layout` "auto" identifies the layout from the outputs; a layout given must fit them
+    (`layout_fits`), else ModelRefused. The model file is read through the ONNX layer
+    (onnx/model_file.py: DETECTOR's size cap, `max_bytes` to raise it); an input side
+    over `max_input_px` is refused (every frame would be that big)."""
 
     def __init__(
         self,
@@ -332,38 +339,44 @@ class PlumeDetector:
         anchors: Sequence[Sequence[float]] | None = None,
         resize: str = "letterbox",
         threads: int = 1,
+        max_bytes: int = DETECTOR.max_bytes,
+        max_input_px: int = MAX_INPUT_PX,
     ) -> None:
-        if layout not in LAYOUTS:
+        if not isinstance(layout, str) or layout not in LAYOUTS:
             raise ModelRefused(f"layout {layout!r}: valid are {', '.join(LAYOUTS)}")
-        if resize not in RESIZE_MODES:
+        if not isinstance(resize, str) or resize not in RESIZE_MODES:
             raise ModelRefused(f"resize {resize!r}: valid are {', '.join(RESIZE_MODES)}")
+        if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in (conf, iou)):
+            raise ModelRefused(f"conf and iou must be numbers, got {conf!r}, {iou!r}")
         if not (0.0 <= conf < 1.0 and 0.0 < iou <= 1.0):
             raise ModelRefused(f"conf must be in 0..1 and iou in (0, 1], got {conf}, {iou}")
         if not isinstance(threads, int) or threads < 1:
             raise ModelRefused(f"threads must be an integer >= 1, got {threads!r}")
         path = Path(model_path)
+        kind = dataclasses.replace(DETECTOR, max_bytes=max_bytes)
         try:
-            data = path.read_bytes()
-        except OSError as exc:
-            raise ModelRefused(f"{path}: {exc.strerror or exc}") from None
-        check_ops(data)
-        try:
-            self.session = ort.InferenceSession(
-                data, session_options(threads), providers=["CPUExecutionProvider"]
-            )
-        except Exception as exc:  # onnxruntime raises its own types for a bad file
-            raise ModelRefused(f"{path}: onnxruntime cannot load it: {_one_line(exc)}") from None
+            self.session = new_session(read_model_file(path, kind), threads)
+        except OnnxRefused as exc:
+            raise ModelRefused(str(exc)) from None
         self.path = path
-        self.conf, self.iou, self.resize, self.threads = conf, iou, resize, threads
-        self.input_name, self.input_dtype, self.size_hw = self._check_input()
+        self.conf, self.iou, self.resize, self.threads = float(conf), float(iou), resize, threads
+        self.input_name, self.input_dtype, self.size_hw = self._check_input(max_input_px)
         outputs = [_dims(o.shape) for o in self.session.get_outputs()]
         meta = self.session.get_modelmeta().custom_metadata_map
-        self.layout = (
-            identify_layout(outputs, self.size_hw, "stride" in meta) if layout == "auto" else layout
+        found = (
+            identify_layout(outputs, self.size_hw, "stride" in meta) if layout == "auto" else None
         )
+        if layout != "auto" and not layout_fits(layout, outputs, self.size_hw):
+            shapes = ", ".join(str(tuple("?" if d is None else d for d in o)) for o in outputs)
+            raise ModelRefused(
+                f"{path}: layout {layout} does not fit the model's outputs {shapes} for a "
+                f"{self.size_hw[0]}x{self.size_hw[1]} input; leave the layout to auto"
+            )
+        self.layout = found or layout
+        self._outputs = outputs
         self.anchors = self._check_anchors(anchors, outputs)
 
-    def _check_input(self) -> tuple[str, type, tuple[int, int]]:
+    def _check_input(self, max_input_px: int) -> tuple[str, type, tuple[int, int]]:
         inputs = self.session.get_inputs()
         described = ", ".join(f"{i.name} {i.type} {tuple(i.shape)}" for i in inputs)
         expected = "one float image input of fixed shape (1, 3, H, W), as a YOLO export has"
@@ -376,6 +389,11 @@ class PlumeDetector:
         if shape[2] is None or shape[3] is None or shape[0] not in (1, None):
             raise ModelRefused(
                 f"input {described} has a dynamic size; export with a fixed --img-size / imgsz"
+            )
+        if not (0 < shape[2] <= max_input_px and 0 < shape[3] <= max_input_px):
+            raise ModelRefused(
+                f"input {described} is over {max_input_px} px a side: every frame would be "
+                f"resized to it; export with a smaller --img-size / imgsz"
             )
         return image.name, FLOAT_INPUTS[image.type], (shape[2], shape[3])
 
@@ -410,8 +428,17 @@ class PlumeDetector:
     def detect(self, bgr_image: np.ndarray) -> list[Detection]:
         """The plume boxes in a BGR frame, best first; FrameRefused for a non-image."""
         blob, fit = self.prepare(bgr_image)
-        outputs = self.session.run(None, {self.input_name: blob})
-        boxes = self.decode([np.asarray(o, dtype=np.float32) for o in outputs])
+        outputs = [
+            np.asarray(o, dtype=np.float32) for o in self.session.run(None, {self.input_name: blob})
+        ]
+        shapes = [tuple(o.shape) for o in outputs]
+        if not layout_fits(self.layout, shapes, self.size_hw) or not all(
+            np.all(np.isfinite(o)) for o in outputs
+        ):
+            raise FrameRefused(
+                f"the model's outputs {shapes} for this frame are not finite {self.layout} rows"
+            )
+        boxes = self.decode(outputs)
         frame_hw = (int(bgr_image.shape[0]), int(bgr_image.shape[1]))
         xyxy = to_frame(boxes[:, :4], fit, frame_hw)
         return [

@@ -24,18 +24,20 @@
 `check_contract` refuses, with one line saying what differs, a sidecar that does not
 match this package's S and C or is malformed, and an ONNX file whose inputs, outputs,
 shapes or dtype differ from its sidecar, that holds a random-number op, a non-standard op
-domain or a model-local function (policy/onnx_ops.py reads the nodes).
+domain or a model-local function (the ONNX layer, osl_lite/onnx/, reads the file, caps
+its size and applies the policy's refusal rules). Every number of the sidecar is bounded
+as a config value is (NORMALISATION_BOUNDS, MemoryParams.from_dict): a state_std of
+1e-300 would turn the network's input into inf and the robot into a statue.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
 
+from osl_lite.inputs import SIDECAR_MAX_BYTES, InputError, read_json
 from osl_lite.policy.memory import MEMORY_NAMES, MemoryParams
-from osl_lite.policy.onnx_ops import OnnxParseError, read_ops
 from osl_lite.policy.state import (
     COMMAND_NAMES,
     COMMAND_SIZE,
@@ -45,9 +47,12 @@ from osl_lite.policy.state import (
 
 SIDECAR_FORMAT = "osl-lite-policy/1"
 ARCHITECTURES = ("fnn", "lstm")
-STANDARD_DOMAINS = ("", "ai.onnx")
-# ops whose output is random: a policy must give the same command for the same window
-RANDOM_OPS = ("Bernoulli", "Multinomial")
+# |value| bounds of the normalisation (the shipped models' are 1e-3 .. 1e2): a std below
+# its least turns an input into inf, one above its most zeroes it
+NORMALISATION_BOUNDS: dict[str, tuple[float, float]] = {
+    "mean": (0.0, 1e6),  # |mean| at most
+    "std": (1e-6, 1e6),  # std in this range
+}
 OUTPUT_MEANING = (
     "C = (v_c cos psi_c, v_c sin psi_c) [m/s, world frame]: the policy's row heads for "
     "psi_c = atan2(C_y, C_x) (policy/state.py)"
@@ -97,13 +102,14 @@ def make_sidecar(
 
 
 def read_sidecar(path: Path) -> dict[str, Any]:
-    """The sidecar JSON; ContractError if it is missing or not JSON."""
+    """The sidecar JSON; ContractError if it is missing, not a regular file, over
+    SIDECAR_MAX_BYTES or not JSON."""
+    if not path.exists() and not path.is_symlink():
+        raise ContractError(f"{path}: no sidecar (every model needs its NAME.json)")
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ContractError(f"{path}: no sidecar (every model needs its NAME.json)") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ContractError(f"{path}: the sidecar is not readable JSON: {exc}") from None
+        data = read_json(path, "sidecar", SIDECAR_MAX_BYTES)
+    except InputError as exc:
+        raise ContractError(str(exc)) from None
     if not isinstance(data, dict):
         raise ContractError(f"{path}: the sidecar must be a JSON object")
     return data
@@ -158,13 +164,24 @@ def check_sidecar(path: Path, sidecar: dict[str, Any]) -> None:
         if (
             not isinstance(values, list)
             or len(values) != size
-            or not all(isinstance(v, int | float) and math.isfinite(v) for v in values)
+            or not all(
+                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                for v in values
+            )
         ):
             raise ContractError(
                 f"{path}: normalisation.{key} must be {size} finite numbers, got {values!r}"
             )
-        if key.endswith("_std") and not all(v > 0 for v in values):
-            raise ContractError(f"{path}: normalisation.{key} must be > 0, got {values}")
+        kind = key.rsplit("_", 1)[1]
+        lo, hi = NORMALISATION_BOUNDS[kind]
+        if kind == "std" and not all(lo <= v <= hi for v in values):
+            raise ContractError(
+                f"{path}: normalisation.{key} must be in [{lo:g}, {hi:g}], got {values}"
+            )
+        if kind == "mean" and not all(abs(v) <= hi for v in values):
+            raise ContractError(
+                f"{path}: normalisation.{key} must be in [-{hi:g}, {hi:g}], got {values}"
+            )
 
 
 def memory_params(path: Path, sidecar: dict[str, Any]) -> MemoryParams | None:
@@ -175,31 +192,6 @@ def memory_params(path: Path, sidecar: dict[str, Any]) -> MemoryParams | None:
         return MemoryParams.from_dict(sidecar.get("memory"))
     except ValueError as exc:
         raise ContractError(f"{path}: {exc}") from None
-
-
-def check_ops(path: Path, model: bytes) -> None:
-    """No random-number op, only standard domains, no local functions; else ContractError."""
-    try:
-        ops = read_ops(model)
-    except OnnxParseError as exc:
-        raise ContractError(f"{path}: not an ONNX model: {exc}") from None
-    for domain in ops.opset_domains:
-        if domain not in STANDARD_DOMAINS:
-            raise ContractError(
-                f"{path}: imports the non-standard op domain {domain!r} "
-                f"(allowed: the default ONNX domain only)"
-            )
-    if ops.local_functions:
-        raise ContractError(f"{path}: defines {ops.local_functions} model-local function(s)")
-    for domain, op_type in ops.nodes:
-        if domain not in STANDARD_DOMAINS:
-            raise ContractError(
-                f"{path}: node {op_type!r} is in the non-standard domain {domain!r}"
-            )
-        if op_type.startswith("Random") or op_type in RANDOM_OPS:
-            raise ContractError(
-                f"{path}: holds the random-number op {op_type!r}: a policy must be deterministic"
-            )
 
 
 def check_session(path: Path, session: Any, sidecar: dict[str, Any]) -> None:

@@ -23,7 +23,6 @@ The loop also logs the frame the search ended on; that step is recorded like the
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import math
 import os
@@ -41,8 +40,9 @@ from osl_lite.behaviours import HeadingIntent
 from osl_lite.config import Motion
 from osl_lite.controller import Decision
 from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
+from osl_lite.policy.contract import ContractError
 from osl_lite.policy.dagger import ShadowRecorderFactory
-from osl_lite.policy.runtime import models_dir
+from osl_lite.policy.runtime import PolicyModel, models_dir
 from osl_lite.policy.state import (
     COMMAND_NAMES,
     STATE_NAMES,
@@ -174,6 +174,7 @@ def record(
         raise ValueError("workers is the local executor's: give LocalExecutor(workers)")
     executor = executor or LocalExecutor(workers)
     states, commands, ids, trial_index, outcomes, seeds, plumes = [], [], [], [], [], [], {}
+    out_path.parent.mkdir(parents=True, exist_ok=True)  # checked writable by the caller
     with tempfile.TemporaryDirectory(prefix=".demos-", dir=out_path.parent) as tmp:
         for scenario_id, count in zip(scenarios, split_trials(trials, scenarios), strict=True):
             scenario = training_scenario(scenario_id)
@@ -246,16 +247,23 @@ def record(
 
 
 def _model_identity(method: str) -> dict[str, Any]:
-    """The driver's ONNX file: its name, SHA-256 and the datasets it was trained on."""
-    path = models_dir() / f"{method}.onnx"
-    trained_on = json.loads(path.with_suffix(".json").read_text(encoding="utf-8"))["provenance"]
+    """The driver's ONNX file: its name, SHA-256 and the datasets it was trained on;
+    ContractError (one line) for a model that is missing, broken or has no provenance."""
+    model = PolicyModel.load(models_dir() / f"{method}.onnx")  # every check of a load
+    trained_on = model.sidecar.get("provenance")
+    if not isinstance(trained_on, dict):
+        raise ContractError(
+            f"{model.path.with_suffix('.json')}: no provenance object: a DAgger driver must "
+            f"name the datasets it was trained on"
+        )
     files = [trained_on.get("dataset_file")] if "dataset_file" in trained_on else []
-    files += [d["dataset_file"] for d in trained_on.get("datasets", [])]
-    return {
-        "file": path.name,
-        "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
-        "trained_on": files,
-    }
+    datasets = trained_on.get("datasets", [])
+    files += (
+        [d.get("dataset_file") for d in datasets if isinstance(d, dict)]
+        if isinstance(datasets, list)
+        else []
+    )
+    return {"file": model.path.name, "sha256": model.sha256, "trained_on": files}
 
 
 def _cell(text: str) -> float:

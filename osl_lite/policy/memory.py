@@ -58,6 +58,17 @@ _X, _Y = STATE_NAMES.index("x_m"), STATE_NAMES.index("y_m")
 _UX, _UY = STATE_NAMES.index("ux_mps"), STATE_NAMES.index("uy_mps")
 
 
+# bounds of a sidecar's "memory" values (lo, hi, unit), the config's where it has them
+# (controller.moth.bout_window_s 0.1..10 s, the loop at 1..100 Hz): a window of 1e7 s
+# would hold a ring of 1e8 samples
+MEMORY_BOUNDS: dict[str, tuple[float, float, str]] = {
+    "bout_window_s": (0.1, 10.0, "s"),
+    "bout_threshold_cps": (1e-6, 1e6, "counts/s"),
+    "period_s": (0.01, 1.0, "s"),
+    "since_cap_s": (1.0, 3600.0, "s"),
+}
+
+
 @dataclass(frozen=True)
 class MemoryParams:
     """The bout rule M is computed with; recorded in the model's sidecar."""
@@ -83,13 +94,18 @@ class MemoryParams:
         names = tuple(cls.__dataclass_fields__)
         if not isinstance(data, dict) or set(data) != set(names):
             raise ValueError(f"memory must be an object with exactly {list(names)}, got {data!r}")
-        values = [data[name] for name in names]
-        if not all(
-            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0
-            for v in values
-        ):
-            raise ValueError(f"memory's values must be finite numbers > 0, got {data!r}")
-        return cls(*(float(v) for v in values))
+        for name in names:
+            value, (lo, hi, unit) = data[name], MEMORY_BOUNDS[name]
+            if not (
+                isinstance(value, int | float)
+                and not isinstance(value, bool)
+                and math.isfinite(value)
+                and lo <= value <= hi
+            ):
+                raise ValueError(
+                    f"memory.{name} must be a number in [{lo:g}, {hi:g}] {unit}, got {value!r}"
+                )
+        return cls(*(float(data[name]) for name in names))
 
     def to_dict(self) -> dict[str, float]:
         return asdict(self)

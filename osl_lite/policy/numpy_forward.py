@@ -1,6 +1,6 @@
 """The shipped networks as a plain numpy forward pass, for the benchmark's comparison.
 
-The weights are read from the ONNX file itself (policy/onnx_ops.py `read_layers`), so
+The weights are read from the ONNX file itself (onnx/wire.py `read_layers`), so
 this runs exactly the network onnxruntime runs; the tests check the two agree. Input and
 output are z-scored, as the session's are (policy/runtime.py does the scaling).
 
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from osl_lite.policy.onnx_ops import read_layers
+from osl_lite.onnx.wire import read_layers
 
 
 class NumpyPolicy:

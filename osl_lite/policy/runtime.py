@@ -1,55 +1,37 @@
 """A policy model at run time: onnxruntime alone, its contract checked at load.
 
 `PolicyModel.load(path)` reads NAME.onnx and its sidecar NAME.json, checks the contract
-(policy/contract.py), and opens an onnxruntime session with one intra-op thread, one
-inter-op thread, sequential execution and no spinning: the policy is a few hundred
-microseconds of work at 10 Hz beside the rest of the loop, and a single thread keeps its
-query time from depending on what else the Pi runs. `command(window)` z-scores S with
-the sidecar's statistics, runs the network, and returns C in m/s.
+(policy/contract.py; the file itself through the ONNX layer, osl_lite/onnx/), and opens
+the layer's onnxruntime session with one intra-op thread (onnx/session.py): the policy
+is a few hundred microseconds of work at 10 Hz beside the rest of the loop. The mean
+state is run once at load: a model whose command is not finite is refused then, and one
+that gives a non-finite command later raises ValueError, one line, never a silent stop.
+`command(window)` z-scores S with the sidecar's statistics, runs the network, and
+returns C in m/s.
 """
 
 from __future__ import annotations
 
-import os
+import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from osl_lite.onnx.model_file import POLICY, OnnxRefused, read_model_file
+from osl_lite.onnx.models import MODELS_DIR_ENV, models_dir
+from osl_lite.onnx.session import new_session, session_options
 from osl_lite.policy.contract import (
     ContractError,
-    check_ops,
     check_session,
     check_sidecar,
     memory_params,
     read_sidecar,
 )
 from osl_lite.policy.memory import MemoryParams
-from osl_lite.shipped_models import shipped_models_dir
 
-MODELS_DIR_ENV = "OSL_LITE_MODELS_DIR"  # where a robot keeps models_onnx/, if not the checkout
-
-
-def models_dir() -> Path:
-    """`$OSL_LITE_MODELS_DIR`, else the shipped models: models_onnx/ of the checkout, or
-    the copy `pip install .` installed (osl_lite/shipped_models.py)."""
-    chosen = os.environ.get(MODELS_DIR_ENV)
-    if chosen:
-        return Path(chosen)
-    return shipped_models_dir()
-
-
-def session_options() -> Any:
-    import onnxruntime as ort
-
-    options = ort.SessionOptions()
-    options.intra_op_num_threads = 1
-    options.inter_op_num_threads = 1
-    options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
-    options.add_session_config_entry("session.intra_op.allow_spinning", "0")
-    options.log_severity_level = 3  # warnings of onnxruntime are not ours to print
-    return options
+__all__ = ["MODELS_DIR_ENV", "PolicyModel", "models_dir", "session_options"]
 
 
 @dataclass
@@ -61,34 +43,28 @@ class PolicyModel:
     session: Any
     window_length: int
     memory: MemoryParams | None  # the rule of M for a model that reads it (policy/memory.py)
+    sha256: str = ""  # of the ONNX file's bytes as loaded
 
     @classmethod
     def load(cls, path: Path) -> PolicyModel:
         """Load and check; ContractError (one line) if the model or sidecar is wrong."""
-        import onnxruntime as ort
-
         path = Path(path)
-        try:
-            model = path.read_bytes()
-        except FileNotFoundError:
-            raise ContractError(f"{path}: no such model file") from None
-        except OSError as exc:
-            raise ContractError(f"{path}: cannot read the model: {exc}") from None
+        if not path.exists() and not path.is_symlink():
+            raise ContractError(f"{path}: no such model file")
         sidecar_path = path.with_suffix(".json")
         sidecar = read_sidecar(sidecar_path)
         check_sidecar(sidecar_path, sidecar)
-        check_ops(path, model)
         try:
-            session = ort.InferenceSession(
-                model, sess_options=session_options(), providers=["CPUExecutionProvider"]
-            )
-        except Exception as exc:  # onnxruntime raises its own types for a bad graph
-            message = " ".join(str(exc).split())
-            raise ContractError(f"{path}: onnxruntime cannot load it: {message}") from None
+            model_file = read_model_file(path, POLICY)  # size cap, ops, external data
+            session = new_session(model_file, threads=1)
+        except OnnxRefused as exc:
+            raise ContractError(str(exc)) from None
         check_session(path, session, sidecar)
         memory = memory_params(sidecar_path, sidecar)
         model = cls(path, sidecar, session, int(sidecar["window_length"]), memory)
+        model.sha256 = hashlib.sha256(model_file.data).hexdigest()
         model._prepare()
+        model._check_finite()
         return model
 
     def _prepare(self) -> None:
@@ -110,4 +86,18 @@ class PolicyModel:
         (out,) = self.session.run(self._output_names, {self._input_name: z})
         # C = z_C std + mean
         c = out[0].astype(np.float64) * self._c_std + self._c_mean
+        if not np.all(np.isfinite(c)):
+            raise ValueError(f"{self.path}: the model's command {c.tolist()} is not finite")
         return (float(c[0]), float(c[1]))
+
+    def _check_finite(self) -> None:
+        """ContractError unless the model's command for the mean state is finite: a model
+        that outputs NaN is refused at load, not found out as a robot that stands still."""
+        window = np.broadcast_to(self._s_mean, (self.window_length, self.state_size))
+        try:
+            self.command(np.array(window, dtype=np.float32))
+        except ValueError as exc:
+            raise ContractError(f"{exc} (for the mean state)") from None
+        except Exception as exc:  # onnxruntime's own failure to run the graph
+            message = " ".join(str(exc).split())[:300]
+            raise ContractError(f"{self.path}: onnxruntime cannot run it: {message}") from None

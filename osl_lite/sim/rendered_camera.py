@@ -16,9 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from osl_lite.onnx.models import detector_model
 from osl_lite.params import ConfigError
 from osl_lite.perception.detector import (
-    SHIPPED_MODEL,
+    FrameRefused,
     ModelRefused,
     PlumeDetector,
     plume_box,
@@ -32,8 +33,9 @@ from osl_lite.types import PlumeBox, Pose
 
 
 def model_path(params: CameraParams) -> Path:
-    """The detector_model setting, or the shipped model; ConfigError when neither exists."""
-    path = Path(params.detector_model) if params.detector_model else SHIPPED_MODEL
+    """The detector_model setting, or the shipped model (onnx/models.py, which honours
+    OSL_LITE_MODELS_DIR); ConfigError when neither exists."""
+    path = Path(params.detector_model) if params.detector_model else detector_model()
     if not path.is_file():
         raise ConfigError(
             f"camera.detector_model: no ONNX model at {path}; give a YOLO export "
@@ -66,6 +68,7 @@ class RenderedCamera(CameraOracle):
         self.renderer, self.plume, self.detector = renderer, plume, detector
         self.lighting: Lighting | None = None
         self.frames_rendered = 0
+        self.frames_refused = 0  # frames whose detector outputs were not readable rows
 
     def reset(self) -> None:
         super().reset()
@@ -78,7 +81,12 @@ class RenderedCamera(CameraOracle):
             self.lighting = new_lighting(self.renderer.p, rng)
         image = self.renderer.render(self.plume.time_s, pose, self.plume, self.lighting, rng)
         self.frames_rendered += 1
-        return plume_box(self.detector.detect(image), 0, image.shape[1])
+        try:
+            detections = self.detector.detect(image)
+        except FrameRefused:  # outputs the layout cannot read: counted, no box this frame
+            self.frames_refused += 1
+            return None
+        return plume_box(detections, 0, image.shape[1])
 
 
 def rendered_camera(scenario, plume: PuffPlume) -> RenderedCamera:
