@@ -49,8 +49,9 @@ def size_text(n_bytes: int) -> str:
 
 
 def kind_of(mode: int) -> str:
-    """What a file that is not a regular one is, in words."""
+    """What kind of file a stat mode is, in words."""
     for test, name in (
+        (stat.S_ISREG, "a regular file"),
         (stat.S_ISDIR, "a directory"),
         (stat.S_ISCHR, "a character device"),
         (stat.S_ISBLK, "a block device"),
@@ -59,7 +60,7 @@ def kind_of(mode: int) -> str:
     ):
         if test(mode):
             return name
-    return "not a regular file"
+    return "a file of no known kind"
 
 
 def _reason(exc: OSError) -> str:

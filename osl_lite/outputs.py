@@ -66,7 +66,9 @@ def _check_creatable_dir(directory: Path, what: str) -> None:
     except OSError as exc:  # a dangling link or a link loop
         raise OutputError(f"{what}: cannot write under {existing}: {exc.strerror or exc}") from None
     if not stat.S_ISDIR(mode):
-        raise OutputError(f"{what}: cannot write under {existing}: it is {kind_of(mode)}")
+        raise OutputError(
+            f"{what}: cannot write under {existing}: it is {kind_of(mode)}, not a directory"
+        )
     _probe(existing, what)
 
 

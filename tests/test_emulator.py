@@ -265,7 +265,7 @@ def test_a_silent_opencr_is_a_one_line_start_error(tmp_path):
             ["run", "--opencr", "/dev/null", "--sensors", "/dev/null", "--camera", "0"]
             + ["--detector", "/nonexistent/m.onnx"],
             2,
-            "--detector /nonexistent/m.onnx: /nonexistent/m.onnx: No such file or directory",
+            "--detector /nonexistent/m.onnx: /nonexistent/m.onnx: no such detector model",
         ),
         (
             ["run", "--opencr", "/dev/null", "--sensors", "/dev/null", "--detector", "m.onnx"],
@@ -281,7 +281,7 @@ def test_a_silent_opencr_is_a_one_line_start_error(tmp_path):
         (  # --out is checked before any port is opened (this one does not exist)
             ["run", "--opencr", "/nonexistent/tty", "--sensors", "y", "--out", "/dev/null/run"],
             2,
-            "--out: cannot write under /dev/null: it is not a directory",
+            "--out: cannot write under /dev/null: it is a character device, not a directory",
         ),
         (["emulate", "--start", "9"], 2, "--start must be in 0..4"),
         (

@@ -26,7 +26,11 @@ def test_the_unit_has_the_settings_the_robot_relies_on():
     assert service["NotifyAccess"] == "main"
     assert float(service["WatchdogSec"]) > 0
     assert service["Restart"] == "on-failure"
-    assert service["RestartPreventExitStatus"] == "2"
+    from osl_lite.cli import EXIT_USAGE
+    from osl_lite.hw.robot_run import EXIT_RECORD_INCOMPLETE
+
+    prevented = service["RestartPreventExitStatus"].split()
+    assert prevented == [str(EXIT_USAGE), str(EXIT_RECORD_INCOMPLETE)]
     assert service["SuccessExitStatus"] == "143"
     assert service["KillSignal"] == "SIGTERM"
 

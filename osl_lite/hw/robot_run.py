@@ -19,6 +19,11 @@ summary are always written.
 | a device lost mid-run ("OpenCR on PORT disconnected") | fault | 1 |
 | any other exception         | fault    | 1           |
 | a device missing or wrong at start-up | StartError (one line) | 1 |
+| any of the above but a signal, the motors confirmed stopped, and a record (the run's folder, steps.csv, run.json) not written whole: a full or failing disk | as above | 3 |
+
+The stop path never raises: the motors are stopped first, then each record is written
+best-effort, each failure one line in the log (and in run.json's `record_errors` when
+run.json itself could be written, else a line saying why it was not).
 
 A camera (`camera`, `--camera SOURCE`, osl_lite/hw/camera.py) captures and detects in its
 own thread from before start-up to the end; each frame's vision is its newest detection
@@ -34,7 +39,9 @@ replaces the board's.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import json
 import logging
 import time
 from collections.abc import Callable
@@ -60,7 +67,7 @@ from osl_lite.hw.task import SearchTask
 from osl_lite.hw.transport import DeviceDisconnected, DevicePort, open_port
 from osl_lite.hw.windsonic.link import WindSonicSilent
 from osl_lite.loop import run_loop
-from osl_lite.outputs import write_json_atomic
+from osl_lite.outputs import write_text_atomic
 from osl_lite.steplog import StepLog
 from osl_lite.types import STOP, Pose, VisionSample
 
@@ -72,14 +79,58 @@ log = logging.getLogger("osl_lite.robot")
 STEP_LOG = "steps.csv"  # in each run's folder, with run.json
 
 
+EXIT_RECORD_INCOMPLETE = 3  # the motors stopped (confirmed), a record could not be written
+
+
+def _reason(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    return f"{type(exc).__name__}: {exc}"
+
+
 class _CountedLog(StepLog):
-    """The step log, counting its rows (the steps completed when a run is cut short)."""
+    """The step log, counting its rows (the steps completed when a run is cut short).
+
+    It never raises once open: a write or a flush that fails (a full disk) is logged in
+    one line, kept in `error`, and the rows after it are dropped; the search goes on."""
 
     rows = 0
+    error = ""
+
+    def __init__(self, path: Path) -> None:
+        try:
+            super().__init__(path)
+        except OSError:
+            handle = getattr(self, "_file", None)
+            if handle is not None:  # opened, its header not flushed: dropped quietly
+                with contextlib.suppress(OSError):
+                    handle.close()
+            raise
 
     def write(self, decision, step_us: float) -> None:
-        super().write(decision, step_us)
+        if self.error:
+            return
+        try:
+            super().write(decision, step_us)
+        except OSError as exc:
+            self._fail(f"{self.path}: rows after {self.rows} not written: {_reason(exc)}")
+            return
         self.rows += 1
+
+    def close(self) -> None:
+        try:
+            super().close()
+        except OSError as exc:
+            self._fail(f"{self.path}: its last rows not written: {_reason(exc)}")
+
+    def _fail(self, reason: str) -> None:
+        if not self.error:
+            self.error = reason
+            log.error("step log: %s; the record of this run is incomplete", reason)
+        try:
+            self._file.close()
+        except OSError:
+            pass  # the buffer is dropped with the file; the error above says so
 
 
 class StartError(RuntimeError):
@@ -118,6 +169,7 @@ class RunSummary:
     camera_detections: int = 0  # boxes those frames gave, every class
     camera_frames_refused: int = 0  # frames the detector could not read
     camera_error: str = ""  # why the camera stopped ("" while it ran to the end)
+    record_errors: list[str] = field(default_factory=list)  # what of the record is missing
 
 
 def run_robot(
@@ -207,10 +259,40 @@ def run_robot(
         if camera is not None:
             for key, value in camera.counters().items():
                 setattr(summary, key, value)
-        run_dir = Path(summary.run_dir) if summary.run_dir else records.new_run()
-        summary.run_dir = str(run_dir)
-        write_json_atomic(run_dir / "run.json", dataclasses.asdict(summary))
+        _write_run_json(summary, records)
     return summary
+
+
+def _incomplete(summary: RunSummary, error: str) -> None:
+    """A record that could not be written: kept, and the exit status says so (3) unless
+    a signal's (130 / 143: the stop was asked for) or the motors are not confirmed."""
+    summary.record_errors.append(error)
+    if summary.exit_code in (0, EXIT_FAULT) and summary.motors_stopped:
+        summary.exit_code = EXIT_RECORD_INCOMPLETE
+
+
+def _write_run_json(summary: RunSummary, records: RunRecords) -> None:
+    """run.json in the run's folder (made now if the run never started); never raises:
+    a failure is one line in the log and exit status 3."""
+    try:
+        run_dir = Path(summary.run_dir) if summary.run_dir else records.new_run()
+    except Exception as exc:
+        _incomplete(summary, f"no run folder under {records.out_dir}: {_reason(exc)}")
+        log.error("run.json not written: no run folder under %s: %s", records.out_dir, _reason(exc))
+        return
+    summary.run_dir = str(run_dir)
+    path = run_dir / "run.json"
+    try:
+        text = json.dumps(dataclasses.asdict(summary), indent=2) + "\n"
+    except (TypeError, ValueError) as exc:  # a counter that is not JSON: a bug, said so
+        _incomplete(summary, f"{path}: {_reason(exc)}")
+        log.error("run.json not written: %s", _reason(exc))
+        return
+    try:
+        write_text_atomic(path, text)
+    except Exception as exc:  # a full disk, a read-only remount, a folder removed
+        _incomplete(summary, f"{path}: {_reason(exc)}")
+        log.error("run.json not written: %s: %s", path, _reason(exc))
 
 
 def _search(
@@ -222,10 +304,10 @@ def _search(
 ) -> RunSummary:
     step_log: _CountedLog | None = None
     run_dir: Path | None = None
+    record_errors: list[str] = []
     try:
         _start(backend)
-        run_dir = records.new_run()
-        step_log = _CountedLog(run_dir / STEP_LOG)
+        run_dir, step_log = _open_records(records, record_errors)
         notifier.ready("searching")
         backend.pending_stop = guard.raise_pending
         report = run_loop(controller, backend, log=step_log, realtime=False)
@@ -243,18 +325,48 @@ def _search(
         log.exception("exception in the control loop")
         summary = _exception_summary(exc, guard.stop_requested or backend.fault)
     guard.hold()  # from here on a signal cannot interrupt the stop
+    # the motors first; then the records, each best-effort (a full disk is one line)
+    summary.motors_stopped = backend.stop()
+    _best_effort("notify systemd", lambda: notifier.stopping(summary.reason))
     if step_log is not None:
-        step_log.close()
+        step_log.close()  # never raises: a failure is kept in step_log.error
         if summary.outcome in ("stopped", "fault"):
             summary.steps = step_log.rows  # the steps completed before the cut
+        if step_log.error:
+            record_errors.append(step_log.error)
     if run_dir is not None:
         summary.run_dir = str(run_dir)
         summary.log_path = str(run_dir / STEP_LOG)
-    notifier.stopping(summary.reason)
-    summary.motors_stopped = backend.stop()
-    _fill_counters(summary, backend)
+    _best_effort("count the links", lambda: _fill_counters(summary, backend))
+    for error in record_errors:
+        _incomplete(summary, error)
     _log_summary(summary)
     return summary
+
+
+def _open_records(records: RunRecords, errors: list[str]) -> tuple[Path | None, _CountedLog | None]:
+    """The run's folder and its step log; a failure (a full disk) is one line in the log
+    and in `errors`, and the search runs without that record."""
+    try:
+        run_dir = records.new_run()
+    except OSError as exc:
+        errors.append(f"no run folder under {records.out_dir}: {_reason(exc)}")
+        log.error("run record: %s; the search goes on without it", errors[-1])
+        return None, None
+    try:
+        return run_dir, _CountedLog(run_dir / STEP_LOG)
+    except OSError as exc:
+        errors.append(f"{run_dir / STEP_LOG}: not written: {_reason(exc)}")
+        log.error("step log: %s; the search goes on without it", errors[-1])
+        return run_dir, None
+
+
+def _best_effort(what: str, action: Callable[[], object]) -> None:
+    """Run one step of the stop path that is not the motors; a failure is one line."""
+    try:
+        action()
+    except Exception as exc:
+        log.error("stopping: could not %s: %s", what, _reason(exc))
 
 
 def _log_summary(summary: RunSummary) -> None:

@@ -13,6 +13,7 @@ removed; anything else under OUT is left alone.
 
 from __future__ import annotations
 
+import logging
 import os
 import re
 import shutil
@@ -20,6 +21,8 @@ import time
 from pathlib import Path
 
 from osl_lite.outputs import OutputError, check_writable_dir
+
+log = logging.getLogger("osl_lite.robot")
 
 LATEST = "latest"
 RUN_NAME = re.compile(r"^\d{8}T\d{6}Z(-\d+)?$")  # 20261216T142530Z, -1, -2 ... after it
@@ -68,7 +71,10 @@ class RunRecords:
                 break
             except FileExistsError:
                 count += 1
-        self._point_latest(run_dir)
+        try:
+            self._point_latest(run_dir)
+        except OSError as exc:  # a full disk: the run is recorded, `latest` is not moved
+            log.error("run record: %s not pointed at %s: %s", LATEST, run_dir.name, exc.strerror)
         self._prune(keep=run_dir)
         return run_dir
 
