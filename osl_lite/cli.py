@@ -4,7 +4,7 @@ A wrong name, option, config file or destination ends with one line on stderr th
 what is valid, and exit status 2; never a traceback. Results are checked writable before
 the work starts, and written whole (osl_lite/outputs.py). Long commands draw a progress
 line on stderr when it is a terminal (`--quiet` turns it off). Ctrl-C stops at once with
-exit status 130.
+exit status 130, SIGTERM with 143 (osl_lite/signals.py), writing nothing partial.
 """
 
 from __future__ import annotations
@@ -693,7 +693,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     from osl_lite.sweep.grid import check_cells, read_grid
-    from osl_lite.sweep.run import SUMMARY_NAME, plan, run_sweep, summary_table
+    from osl_lite.sweep.run import SUMMARY_NAME, plan, run_sweep, summary_table, sweep_lock
 
     grid = read_grid(args.grid)
     cells = check_cells(grid)  # every cell's scenario and controller, before any trial
@@ -715,8 +715,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         )
 
     try:
-        with contextlib.closing(executor):
+        with sweep_lock(args.out), contextlib.closing(executor):
             summary = run_sweep(grid, planned, args.out, executor, on_cell, on_result=counter)
+    except OSError as exc:  # a full disk: the cells written are kept, the command resumes
+        counter.progress.close()
+        print(
+            f"osl-lite: error: sweep: cannot write in {args.out}: {exc.strerror or exc}; the "
+            f"cells written are kept and the same command resumes",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
     except KeyboardInterrupt:
         counter.progress.close()
         finished = sum(1 for p in to_run if (args.out / p.checked.cell.file_name).exists())
@@ -977,6 +985,9 @@ def cmd_demos(args: argparse.Namespace) -> int:
     from osl_lite.policy.demos import record, train_scenarios
 
     check_writable_file(args.out, "--out")
+    repeated = sorted({a for a in args.arenas if args.arenas.count(a) > 1})
+    if repeated:
+        raise UsageError(f"--arenas: {' '.join(repeated)} given twice; each arena once")
     scenarios = train_scenarios(
         args.scenario_version, tuple(args.arenas), args.random_arenas, args.random_arenas_from
     )
@@ -1043,19 +1054,23 @@ class Interrupted(Exception):
 
 
 def main(argv: list[str] | None = None) -> int:
+    from osl_lite import signals
     from osl_lite.cluster import ClusterError
+    from osl_lite.inputs import InputError
     from osl_lite.outputs import OutputError
     from osl_lite.params import ConfigError
     from osl_lite.policy.contract import ContractError
     from osl_lite.trials import TrialFailed
 
+    previous = signals.handlers()
+    signals.install()  # SIGTERM ends a command as Ctrl-C does, with 143
     try:
         try:
             args = build_parser().parse_args(argv)
         except SystemExit as exc:  # --help printed its text
             return exc.code if isinstance(exc.code, int) else EXIT_USAGE
         return COMMANDS[args.command](args)
-    except (UsageError, ConfigError, OutputError, ContractError, ClusterError) as exc:
+    except (UsageError, ConfigError, OutputError, ContractError, ClusterError, InputError) as exc:
         print(f"osl-lite: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except TrialFailed as exc:
@@ -1063,13 +1078,15 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_FAILED
     except Interrupted as exc:
         print(f"osl-lite: {exc}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return signals.exit_status()
     except KeyboardInterrupt:
         print("osl-lite: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return signals.exit_status()
     except BrokenPipeError:  # output piped into `head` and closed: not an error of ours
         sys.stderr.close()
         return 0
+    finally:
+        signals.restore(previous)
 
 
 if __name__ == "__main__":

@@ -29,11 +29,16 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from osl_lite import signals
 from osl_lite.trials import TrialFailed, TrialResult, TrialSetup, _checked_trial, log_name
 
 CLUSTER_EXTRA = "pip install 'osl-lite[cluster]'"
 IN_FLIGHT_PER_CPU = 2  # tasks submitted per CPU: the next is queued while one runs
 CONNECT_TIMEOUT_S = 5.0  # [s] for the head node to answer a TCP connection
+ANSWER_TIMEOUT_S = 5.0  # [s] for it to answer as a gRPC (HTTP/2) server, as Ray's GCS does
+# HTTP/2's client connection preface and an empty SETTINGS frame (RFC 9113 section 3.4)
+_HTTP2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes([0, 0, 0, 4, 0, 0, 0, 0, 0])
+_HTTP2_SETTINGS = 4  # the frame type a gRPC server's preface starts with
 
 
 class ClusterError(Exception):
@@ -96,13 +101,42 @@ def _check_reachable(address: str) -> None:
     if target is None:
         return
     try:
-        socket.create_connection(target, timeout=CONNECT_TIMEOUT_S).close()
+        connection = socket.create_connection(target, timeout=CONNECT_TIMEOUT_S)
     except OSError as exc:
         reason = exc.strerror or type(exc).__name__
         raise ClusterError(
             f"cannot connect to the Ray cluster at {address}: {reason} "
             f"(is `ray start --head` running there?)"
         ) from None
+    with connection:
+        _check_grpc(connection, address)
+
+
+def _check_grpc(connection: socket.socket, address: str) -> None:
+    """ClusterError unless the server answers HTTP/2's preface with its SETTINGS frame
+    within ANSWER_TIMEOUT_S: Ray's GCS and Ray Client are gRPC servers, and ray.init waits
+    on anything else (a port that accepts and never answers) without end."""
+    connection.settimeout(ANSWER_TIMEOUT_S)
+    try:
+        connection.sendall(_HTTP2_PREFACE)
+        header = b""
+        while len(header) < 9:
+            chunk = connection.recv(9 - len(header))
+            if not chunk:
+                break
+            header += chunk
+    except TimeoutError:
+        raise ClusterError(
+            f"the server at {address} accepted a connection but did not answer as a Ray "
+            f"cluster's GCS (gRPC) within {ANSWER_TIMEOUT_S:g} s: is it Ray's port?"
+        ) from None
+    except OSError as exc:
+        raise ClusterError(f"cannot talk to the server at {address}: {exc.strerror}") from None
+    if len(header) < 9 or header[3] != _HTTP2_SETTINGS:
+        raise ClusterError(
+            f"the server at {address} is not a Ray cluster's GCS: it does not speak gRPC "
+            f"(answered {header[:16]!r})"
+        )
 
 
 class RayExecutor:
@@ -126,6 +160,7 @@ class RayExecutor:
             else:
                 _check_reachable(self.address)
                 options["address"] = self.address
+            previous = signals.handlers()  # ray.init sets its own SIGTERM handler
             try:
                 ray.init(**options)
             except Exception as exc:  # Ray raises ConnectionError, ValueError, RuntimeError...
@@ -136,6 +171,8 @@ class RayExecutor:
                     else f"connect to the Ray cluster at {self.address}"
                 )
                 raise ClusterError(f"cannot {where}: {reason}") from None
+            finally:
+                signals.restore(previous)  # SIGTERM ends the command with 143, as before
             self._started = True
         if self._remote is None:
             self._remote = ray.remote(num_cpus=1)(_ray_trial)

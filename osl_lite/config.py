@@ -11,11 +11,13 @@ and MOX notes), [MAPIR] MAPIRlab's public port of the likelihood.
 
 from __future__ import annotations
 
+import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from osl_lite.inputs import InputError, read_bytes
 from osl_lite.params import ConfigError, Params, key_text, override, param
 from osl_lite.robot_geometry import DISC_RADIUS_M, WHEEL_SEPARATION_M
 
@@ -248,19 +250,14 @@ class ConfigFile:
 
 def read_toml(path: str | Path) -> dict[str, Any]:
     """Read a TOML file; any reason it cannot be read is a ConfigError with the reason."""
-    try:
-        with open(path, "rb") as handle:
-            raw = handle.read(MAX_CONFIG_BYTES + 1)
-    except FileNotFoundError:
-        raise ConfigError(f"config file not found: {path}") from None
-    except IsADirectoryError:
-        raise ConfigError(f"config file {path} is a directory, expected a TOML file") from None
-    except PermissionError:
-        raise ConfigError(f"cannot read config file {path}: permission denied") from None
-    except OSError as exc:
-        raise ConfigError(f"cannot read config file {path}: {exc.strerror or exc}") from None
-    if len(raw) > MAX_CONFIG_BYTES:
-        raise ConfigError(f"config file {path} is over {MAX_CONFIG_BYTES} bytes: not a TOML config")
+    if not os.path.lexists(path):
+        raise ConfigError(f"config file not found: {path}")
+    if os.path.isdir(path):
+        raise ConfigError(f"config file {path} is a directory, expected a TOML file")
+    try:  # a regular file (a FIFO is never opened), at most MAX_CONFIG_BYTES
+        raw = read_bytes(path, "TOML config file", MAX_CONFIG_BYTES)
+    except InputError as exc:
+        raise ConfigError(str(exc)) from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -108,6 +108,10 @@ class OslGymEnv(gymnasium.Env):
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         super().reset(seed=seed)
         starts = len(self.scenario.starts)
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(
+                f"options must be a dict such as {{'start_index': 0}}, got {type(options).__name__}"
+            )
         start = (options or {}).get("start_index")
         if start is None:
             start = int(self.np_random.integers(starts))
@@ -125,7 +129,12 @@ class OslGymEnv(gymnasium.Env):
     def step(
         self, action: np.ndarray
     ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
-        linear, angular = (float(v) for v in np.asarray(action, dtype=np.float64).reshape(2))
+        try:
+            linear, angular = (float(v) for v in np.asarray(action, dtype=np.float64).reshape(2))
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"an action is (linear m/s, angular rad/s), two numbers; got {action!r}"
+            ) from None
         result = self._sim.step(Command(linear, angular))
         reward = 1.0 if result.outcome == "found" else 0.0
         info = dict(result.info, outcome=result.outcome)

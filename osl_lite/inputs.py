@@ -63,7 +63,8 @@ def kind_of(mode: int) -> str:
     return "a file of no known kind"
 
 
-def _reason(exc: OSError) -> str:
+def reason(exc: OSError) -> str:
+    """An OSError's reason, as a clause: "no space left on device"."""
     if exc.errno is not None and exc.strerror:
         return exc.strerror[0].lower() + exc.strerror[1:]
     return str(exc)
@@ -77,7 +78,7 @@ def check_regular(path: Path, what: str, allow_devices: bool = False) -> os.stat
     except FileNotFoundError:
         raise InputError(f"{path}: no such {what}") from None
     except OSError as exc:  # a link loop, a name too long, a folder we cannot search
-        raise InputError(f"{path}: cannot read the {what}: {_reason(exc)}") from None
+        raise InputError(f"{path}: cannot read the {what}: {reason(exc)}") from None
     if stat.S_ISREG(info.st_mode) or (allow_devices and stat.S_ISCHR(info.st_mode)):
         return info
     raise InputError(f"{path} is {kind_of(info.st_mode)}, expected a regular {what}")
@@ -90,7 +91,7 @@ def read_bytes(path: str | Path, what: str, max_bytes: int) -> bytes:
     try:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except OSError as exc:
-        raise InputError(f"{path}: cannot read the {what}: {_reason(exc)}") from None
+        raise InputError(f"{path}: cannot read the {what}: {reason(exc)}") from None
     try:
         info = os.fstat(fd)  # the file opened, whatever the name points at now
         if not stat.S_ISREG(info.st_mode):
@@ -109,7 +110,7 @@ def read_bytes(path: str | Path, what: str, max_bytes: int) -> bytes:
             chunks.append(chunk)
             total += len(chunk)
     except OSError as exc:
-        raise InputError(f"{path}: cannot read the {what}: {_reason(exc)}") from None
+        raise InputError(f"{path}: cannot read the {what}: {reason(exc)}") from None
     finally:
         os.close(fd)
     if total > max_bytes:

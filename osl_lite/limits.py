@@ -17,9 +17,10 @@ from osl_lite.types import Command
 
 def quantise(value: float, step: float) -> float:
     """Truncate toward zero to a multiple of `step`, as int32(value / step) does."""
-    if step <= 0.0:
+    steps = value / step if step > 0.0 else math.nan
+    if not math.isfinite(steps):  # no step, or a value past any int32: left to the clamp
         return value
-    return math.trunc(value / step + (1e-9 if value >= 0 else -1e-9)) * step
+    return math.trunc(steps + (1e-9 if value >= 0 else -1e-9)) * step
 
 
 def apply_firmware_limits(command: Command, limits: RobotLimits) -> Command:

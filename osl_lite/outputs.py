@@ -23,7 +23,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from osl_lite.inputs import kind_of
+from osl_lite.inputs import kind_of, reason
 
 
 class OutputError(Exception):
@@ -47,9 +47,7 @@ def _probe(directory: Path, what: str) -> None:
     try:
         fd, name = tempfile.mkstemp(prefix=PROBE_PREFIX, dir=directory)
     except OSError as exc:
-        raise OutputError(
-            f"{what}: cannot write under {directory}: {exc.strerror or exc}"
-        ) from None
+        raise OutputError(f"{what}: cannot write under {directory}: {reason(exc)}") from None
     os.close(fd)
     try:
         os.unlink(name)
@@ -64,10 +62,10 @@ def _check_creatable_dir(directory: Path, what: str) -> None:
     try:
         mode = existing.stat().st_mode
     except OSError as exc:  # a dangling link or a link loop
-        raise OutputError(f"{what}: cannot write under {existing}: {exc.strerror or exc}") from None
+        raise OutputError(f"{what}: cannot write under {existing}: {reason(exc)}") from None
     if not stat.S_ISDIR(mode):
         raise OutputError(
-            f"{what}: cannot write under {existing}: it is {kind_of(mode)}, not a directory"
+            f"{what}: cannot write under {existing}: it is not a directory ({kind_of(mode)})"
         )
     _probe(existing, what)
 
@@ -80,7 +78,7 @@ def check_destination(path: Path, what: str = "output") -> None:
     except FileNotFoundError:
         return
     except OSError as exc:  # a link loop, a name too long, a folder we cannot search
-        raise OutputError(f"{what}: {path}: {exc.strerror or exc}") from None
+        raise OutputError(f"{what}: {path}: {reason(exc)}") from None
     if not stat.S_ISREG(mode):
         raise OutputError(f"{what}: {path} is {kind_of(mode)}, expected a regular file name")
 
@@ -98,9 +96,9 @@ def check_writable_dir(path: Path, what: str = "output folder") -> None:
         try:
             mode = path.stat().st_mode
         except OSError as exc:
-            raise OutputError(f"{what}: {path}: {exc.strerror or exc}") from None
+            raise OutputError(f"{what}: {path}: {reason(exc)}") from None
         if not stat.S_ISDIR(mode):
-            raise OutputError(f"{what}: {path} exists and is {kind_of(mode)}, not a directory")
+            raise OutputError(f"{what}: {path} exists and is not a directory ({kind_of(mode)})")
     _check_creatable_dir(path, what)
 
 

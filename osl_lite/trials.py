@@ -352,6 +352,7 @@ def _run_in_workers(
 def _worker_main(conn: Any, setup: tuple) -> None:
     """A trial worker: jobs in, (index, result, error line) out, until None."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler: a kill ends it
     scenario, method, config, logs_dir, log_factory = setup
     while (job := conn.recv()) is not None:
         index, seed, start = job

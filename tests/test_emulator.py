@@ -281,7 +281,7 @@ def test_a_silent_opencr_is_a_one_line_start_error(tmp_path):
         (  # --out is checked before any port is opened (this one does not exist)
             ["run", "--opencr", "/nonexistent/tty", "--sensors", "y", "--out", "/dev/null/run"],
             2,
-            "--out: cannot write under /dev/null: it is a character device, not a directory",
+            "--out: cannot write under /dev/null: it is not a directory (a character device)",
         ),
         (["emulate", "--start", "9"], 2, "--start must be in 0..4"),
         (

@@ -36,7 +36,7 @@ def test_only_the_oldest_past_keep_runs_are_removed_and_nothing_else(tmp_path):
 def test_check_refuses_a_file_or_a_latest_that_is_not_a_link_and_creates_nothing(tmp_path):
     a_file = tmp_path / "file"
     a_file.write_text("x")
-    with pytest.raises(OutputError, match="exists and is a regular file, not a directory"):
+    with pytest.raises(OutputError, match="exists and is not a directory"):
         RunRecords(a_file, keep_runs=3).check()
     with pytest.raises(OutputError, match="not a directory"):
         RunRecords(a_file / "out", keep_runs=3).check()

@@ -65,6 +65,9 @@ def bench_decode() -> float:
 
 
 def _emulator_process(conn, scenario_id: str, start_index: int) -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the bench's: it ends this
     from osl_lite.emulator.robot import RobotEmulator
     from osl_lite.sim.scenarios import get_scenario
 
@@ -79,6 +82,7 @@ def _emulator_process(conn, scenario_id: str, start_index: int) -> None:
 
 def bench_loop_latency(search_s: float = LATENCY_SEARCH_S) -> dict:
     """Sample-to-velocity-command latency over a real-time search against the emulator."""
+    from osl_lite import signals
     from osl_lite.hw.robot_run import run_robot
     from osl_lite.hw.task import SearchTask
     from osl_lite.sim.scenarios import get_scenario
@@ -91,6 +95,7 @@ def bench_loop_latency(search_s: float = LATENCY_SEARCH_S) -> dict:
         target=_emulator_process, args=(child, LATENCY_SCENARIO, LATENCY_START), daemon=True
     )
     process.start()
+    finished = False
     try:
         opencr_path, sensors_path = parent.recv()
         with tempfile.TemporaryDirectory() as out:
@@ -104,12 +109,15 @@ def bench_loop_latency(search_s: float = LATENCY_SEARCH_S) -> dict:
                 Path(out),
                 time_limit_s=search_s,
             )
+        signals.resume_after_stop(summary.exit_code)  # a signal ends the bench, not the search
         parent.send("stop")
         latencies_ms = np.asarray(parent.recv(), dtype=np.float64) * 1000.0
+        finished = True
     finally:
-        process.join(timeout=5)
+        process.join(timeout=5 if finished else 0)
         if process.is_alive():
             process.terminate()
+            process.join(timeout=2)
     return {
         "p50": round(float(np.percentile(latencies_ms, 50)), 3),
         "p99": round(float(np.percentile(latencies_ms, 99)), 3),

@@ -40,6 +40,7 @@ from osl_lite.behaviours import HeadingIntent
 from osl_lite.config import Motion
 from osl_lite.controller import Decision
 from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
+from osl_lite.inputs import InputError, check_regular, parse_json, size_text
 from osl_lite.policy.contract import ContractError
 from osl_lite.policy.dagger import ShadowRecorderFactory
 from osl_lite.policy.runtime import PolicyModel, models_dir
@@ -288,8 +289,18 @@ def _write_npz_atomic(path: Path, **arrays: np.ndarray) -> None:
         raise
 
 
+DATASET_MAX_BYTES = 4 << 30  # the largest dataset recorded here is a few hundred MB
+
+
 def load(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """A dataset's arrays and its provenance; ValueError names what is wrong."""
+    """A dataset's arrays and its provenance; ValueError names what is wrong (a FIFO,
+    a device or a file over DATASET_MAX_BYTES is refused before it is opened)."""
+    size = check_regular(Path(path), "demonstrations dataset").st_size
+    if size > DATASET_MAX_BYTES:
+        raise InputError(
+            f"{path} is {size_text(size)}, over the {size_text(DATASET_MAX_BYTES)} cap of a "
+            f"demonstrations dataset"
+        )
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {name: data[name] for name in data.files}
@@ -300,7 +311,9 @@ def load(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     )
     if missing:
         raise ValueError(f"{path}: not a demonstrations dataset: missing {sorted(missing)}")
-    provenance = json.loads(str(arrays.pop("provenance_json")))
+    provenance = parse_json(str(arrays.pop("provenance_json")).encode(), f"{path}: its provenance")
+    if not isinstance(provenance, dict):
+        raise ValueError(f"{path}: its provenance is not a JSON object")
     if provenance.get("state_names") != list(STATE_NAMES):
         raise ValueError(
             f"{path}: its S is {provenance.get('state_names')}, this package's {list(STATE_NAMES)}"

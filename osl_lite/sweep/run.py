@@ -12,6 +12,15 @@ under a cell's name that does not (it cannot be read, or it holds another defini
 refused, naming the file: it is not this sweep's, and is not overwritten. Files of other
 grids in the folder are left alone; summary.json names only this grid's cells.
 
+A cell file is read as any input is (osl_lite/inputs.py: a regular file, at most
+CELL_MAX_BYTES, its JSON nesting bounded), and its shape is checked before it counts as
+done: an object with the cell's definition, `trials` and `per_trial` of the cell's count,
+and every HEADLINE metric; anything else is refused, naming the file, before any trial.
+
+One sweep at a time on a folder: `sweep_lock` holds an exclusive lock on OUT/.sweep.lock
+(flock, released when the process ends however it ends) for the whole run; a second
+sweep on the same folder is refused in one line.
+
 At the end OUT/summary.json holds the grid file as read and, per cell in the grid's
 order, its scenario, method, grid values ("overrides", dotted keys), file name, trials
 and the headline metrics (HEADLINE).
@@ -19,18 +28,23 @@ and the headline metrics (HEADLINE).
 
 from __future__ import annotations
 
-import json
-from collections.abc import Callable
+import contextlib
+import fcntl
+import os
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from osl_lite import trials
+from osl_lite.inputs import InputError, read_json
 from osl_lite.outputs import OutputError, check_writable_dir, check_writable_file, write_json_atomic
 from osl_lite.sweep.grid import CheckedCell, Grid
 
 SUMMARY_NAME = "summary.json"
 SUMMARY_FORMAT = "osl-lite-sweep/1"
+LOCK_NAME = ".sweep.lock"
+CELL_MAX_BYTES = 64 << 20  # a cell of MAX_TRIALS trials is a few MB
 HEADLINE: tuple[str, ...] = (
     "success_rate",
     "mean_time_s",
@@ -60,11 +74,11 @@ def plan(cells: list[CheckedCell], out_dir: Path) -> list[PlannedCell]:
 def _done(path: Path, checked: CheckedCell) -> dict[str, Any] | None:
     """The cell's result in `path`, None if there is none; OutputError if `path` holds
     something else."""
-    if not path.exists():
+    if not os.path.lexists(path):
         return None
     try:
-        result = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        result = read_json(path, "sweep cell", CELL_MAX_BYTES)
+    except InputError as exc:
         raise OutputError(f"{path}: cannot be read as a sweep cell ({exc}): delete it") from None
     expected = checked.cell.definition()
     stored = result.get("cell") if isinstance(result, dict) else None
@@ -73,12 +87,49 @@ def _done(path: Path, checked: CheckedCell) -> dict[str, Any] | None:
             f"{path} holds another cell than its name says ({_difference(stored, expected)}): "
             f"delete it to run the cell again"
         )
-    if len(result.get("per_trial", [])) != checked.cell.trials:
+    per_trial, count = result.get("per_trial"), result.get("trials")
+    if not isinstance(per_trial, list):
         raise OutputError(
-            f"{path} holds {len(result.get('per_trial', []))} trials, its cell "
+            f"{path}: per_trial must be a list of the trials' results, got "
+            f"{type(per_trial).__name__}: delete it to run the cell again"
+        )
+    if len(per_trial) != checked.cell.trials:
+        raise OutputError(
+            f"{path} holds {len(per_trial)} trials, its cell "
             f"{checked.cell.trials}: delete it to run the cell again"
         )
+    if isinstance(count, bool) or count != len(per_trial):
+        raise OutputError(
+            f"{path}: trials is {count!r}, its per_trial {len(per_trial)}: delete it to run the "
+            f"cell again"
+        )
+    missing = [name for name in HEADLINE if name not in result]
+    if missing:
+        raise OutputError(f"{path} lacks {', '.join(missing)}: delete it to run the cell again")
     return result
+
+
+@contextlib.contextmanager
+def sweep_lock(out_dir: Path) -> Iterator[None]:
+    """The folder's sweep lock for the block (module docstring); OutputError, before any
+    trial, while another sweep holds it."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / LOCK_NAME
+    fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise OutputError(
+            f"--out {out_dir}: another sweep is running on this folder ({LOCK_NAME} is "
+            f"locked): wait for it to end, or give another --out"
+        ) from None
+    try:
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            path.unlink()
+        os.close(fd)
 
 
 def _difference(stored: Any, expected: dict[str, Any]) -> str:
