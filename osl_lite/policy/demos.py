@@ -312,8 +312,9 @@ def load(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     if missing:
         raise ValueError(f"{path}: not a demonstrations dataset: missing {sorted(missing)}")
     provenance = parse_json(str(arrays.pop("provenance_json")).encode(), f"{path}: its provenance")
-    if not isinstance(provenance, dict):
-        raise ValueError(f"{path}: its provenance is not a JSON object")
+    names = provenance.get("state_names") if isinstance(provenance, dict) else "no object"
+    if names != list(STATE_NAMES):
+        raise ValueError(f"{path}: its S is {names}, this package's {list(STATE_NAMES)}")
     if provenance.get("state_names") != list(STATE_NAMES):
         raise ValueError(
             f"{path}: its S is {provenance.get('state_names')}, this package's {list(STATE_NAMES)}"
