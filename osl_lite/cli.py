@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from osl_lite import signals
 from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
 from osl_lite.onnx.models import DETECTOR_FILE
 
@@ -123,7 +124,7 @@ def _camera_overrides(args: argparse.Namespace, overrides: dict[str, Any]) -> di
         raise UsageError("--detector needs --camera rendered")
     camera = {"mode": args.camera}
     if args.detector is not None:
-        camera["detector_model"] = str(args.detector.resolve())
+        camera["detector_model"] = os.path.abspath(args.detector)  # a link loop is not resolved
     sensors = dict(overrides.get("sensors", {}))
     sensors["camera"] = {**sensors.get("camera", {}), **camera}
     return {**overrides, "sensors": sensors}
@@ -579,6 +580,7 @@ class _TrialCounter:
         self.progress.update(self.done, self.found, label)
 
     def __call__(self, result) -> None:
+        signals.raise_pending()  # a signal whose first raise was dropped ends it here
         self.done += 1
         self.found += result.outcome == "found"
         self.progress.update(self.done, self.found)
@@ -769,6 +771,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     def announce(name: str) -> None:
         nonlocal measured
+        signals.raise_pending()
         progress.update(measured, note=f"measuring {name}")
         measured += 1
 
@@ -802,6 +805,7 @@ def cmd_plume_stats(args: argparse.Namespace) -> int:
 
     def on_seed(_: int) -> None:
         nonlocal done
+        signals.raise_pending()
         done += 1
         progress.update(done)
 
@@ -1077,9 +1081,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"osl-lite: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_FAILED
     except Interrupted as exc:
+        signals.delivered()
         print(f"osl-lite: {exc}", file=sys.stderr)
         return signals.exit_status()
     except KeyboardInterrupt:
+        signals.delivered()
         print("osl-lite: interrupted", file=sys.stderr)
         return signals.exit_status()
     except BrokenPipeError:  # output piped into `head` and closed: not an error of ours

@@ -194,7 +194,9 @@ class RayExecutor:
                 if not pending:
                     return
                 refs = list(pending)
-                ray.wait(refs, num_returns=1)  # one is done; then take all that are
+                while not ray.wait(refs, num_returns=1, timeout=0.25)[0]:  # one is done
+                    signals.raise_pending()  # a signal whose first raise was dropped
+                # then take all that are
                 ready, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
                 for ref in ready:
                     job = pending.pop(ref)

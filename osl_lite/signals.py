@@ -14,6 +14,8 @@ command ends as well instead of going on.
 
 from __future__ import annotations
 
+import logging  # noqa: F401  (its at-fork hooks are registered before ours)
+import os
 import signal
 import threading
 from types import FrameType
@@ -22,25 +24,65 @@ EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130
 EXIT_TERMINATED = 128 + signal.SIGTERM  # 143
 
 _received: list[int] = []  # the signals that ended the command, first first
+_delivered = [False]  # the interrupt reached the command's own handling (`delivered()`)
 
 
 class Terminated(KeyboardInterrupt):
     """SIGTERM, raised where the main thread is, as Ctrl-C raises KeyboardInterrupt."""
 
 
+_forking = [False]  # a worker process is being forked: a raise now would be dropped
+
+
+def _fork_begins() -> None:
+    _forking[0] = True
+
+
+def _fork_ends() -> None:
+    _forking[0] = False
+
+
+# before: called in reverse order of registration, so ours runs before the hooks of the
+# modules imported earlier (logging's); after: in order, so ours runs after theirs
+os.register_at_fork(before=_fork_begins, after_in_parent=_fork_ends, after_in_child=_fork_ends)
+
+
 def _on_sigterm(signum: int, _frame: FrameType | None) -> None:
     _received.append(signum)
-    raise Terminated(f"{signal.Signals(signum).name} received")
+    if not _forking[0]:  # else raise_pending() raises it once the fork is done
+        raise Terminated(f"{signal.Signals(signum).name} received")
 
 
 def _on_sigint(signum: int, _frame: FrameType | None) -> None:
     _received.append(signum)
-    raise KeyboardInterrupt
+    if not _forking[0]:
+        raise KeyboardInterrupt
+
+
+def raise_pending() -> None:
+    """Raise the interrupt again if a signal came and its first raise was dropped.
+
+    A handler's exception lands wherever the main thread is, and Python drops one raised
+    inside a callback it calls itself (an at-fork hook of the logging module while a
+    worker process starts: "Exception ignored in ..."). So the handlers do not raise
+    while a fork is under way, and the work loops (the trial executors' waits, the
+    progress callbacks) call this; once the command's own handling has the interrupt
+    (`delivered()`), it does nothing."""
+    if _received and not _delivered[0]:
+        if _received[0] == signal.SIGTERM:
+            raise Terminated("SIGTERM received")
+        raise KeyboardInterrupt
+
+
+def delivered() -> None:
+    """The command is handling the interrupt: `raise_pending` raises no more."""
+    _delivered[0] = True
 
 
 def install() -> None:
     """This module's handlers for SIGINT and SIGTERM (from the main thread only)."""
     _received.clear()
+    _delivered[0] = False
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _on_sigterm)
         signal.signal(signal.SIGINT, _on_sigint)
@@ -73,6 +115,7 @@ def resume_after_stop(exit_code: int) -> None:
         return
     install()
     _received.append(exit_code - 128)
+    _delivered[0] = False
     if exit_code == EXIT_TERMINATED:
         raise Terminated("SIGTERM received")
     raise KeyboardInterrupt

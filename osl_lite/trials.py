@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
-from osl_lite import behaviours
+from osl_lite import behaviours, signals
 from osl_lite.arbiter import BEHAVIOURS, METHOD_TABLES
 from osl_lite.config import ControllerConfig, Motion
 from osl_lite.controller import Controller
@@ -53,6 +53,7 @@ FUSION_NAVIGATION_ACTS = (behaviours.vision, behaviours.olfaction, behaviours.cr
 # time (README, Benchmarks) and 15 MB of per-trial rows in the JSON (151 bytes a trial);
 # a larger study is several runs with other --seed values.
 MAX_TRIALS = 100_000
+WAIT_CHECK_S = 0.25  # [s] the worker pool looks for a pending signal this often
 
 
 class TrialFailed(RuntimeError):
@@ -321,7 +322,9 @@ def _run_in_workers(
                 busy.add(conn)
             if not busy:
                 break
-            for conn in multiprocessing.connection.wait(list(busy)):
+            ready = multiprocessing.connection.wait(list(busy), timeout=WAIT_CHECK_S)
+            signals.raise_pending()  # a signal whose first raise was dropped (at a fork)
+            for conn in ready:
                 try:
                     index, result, error = conn.recv()
                 except EOFError:

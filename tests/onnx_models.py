@@ -23,8 +23,11 @@ def constant_model(
     extra_nodes: tuple = (),
     metadata: dict[str, str] | None = None,
     domains: tuple[tuple[str, int], ...] = (),
+    output_shapes: dict[str, tuple] | None = None,
 ) -> Path:
-    """A model whose outputs are these arrays (float32), with an input `images`."""
+    """A model whose outputs are these arrays (float32), with an input `images`; an
+    output's declared shape is its array's unless `output_shapes` names another (with
+    symbolic dimensions, say)."""
     nodes = [
         helper.make_node(
             "Constant", [], [name], value=numpy_helper.from_array(value.astype(np.float32))
@@ -37,7 +40,9 @@ def constant_model(
         "yolo",
         [helper.make_tensor_value_info("images", input_type, list(input_shape))],
         [
-            helper.make_tensor_value_info(name, TensorProto.FLOAT, list(value.shape))
+            helper.make_tensor_value_info(
+                name, TensorProto.FLOAT, list((output_shapes or {}).get(name, value.shape))
+            )
             for name, value in outputs.items()
         ],
     )

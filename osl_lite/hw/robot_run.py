@@ -80,6 +80,9 @@ STEP_LOG = "steps.csv"  # in each run's folder, with run.json
 
 
 EXIT_RECORD_INCOMPLETE = 3  # the motors stopped (confirmed), a record could not be written
+STOP_RETRY_S = 3.0  # [s] a stop the OpenCR did not acknowledge is tried again this long
+STOP_RETRY_PERIOD_S = 0.25  # [s] between those tries
+_DEVICE_ERRORS = (DxlTimeout, StatusError)  # a device's failure to answer: one line, no trace
 
 
 def _reason(exc: BaseException) -> str:
@@ -322,11 +325,14 @@ def _search(
     except SafetyStop as exc:  # a signal, a stale device, a lost one, a wrong pose
         summary = _stop_summary(exc, guard.stop_requested or backend.fault)
     except Exception as exc:  # the robot stops whatever went wrong
-        log.exception("exception in the control loop")
+        if isinstance(exc, _DEVICE_ERRORS):  # a device that did not answer: one line
+            log.error("control loop: %s: %s", type(exc).__name__, exc)
+        else:  # a bug: its traceback is what finds it
+            log.exception("exception in the control loop")
         summary = _exception_summary(exc, guard.stop_requested or backend.fault)
     guard.hold()  # from here on a signal cannot interrupt the stop
     # the motors first; then the records, each best-effort (a full disk is one line)
-    summary.motors_stopped = backend.stop()
+    summary.motors_stopped = _stop_motors(backend)
     _best_effort("notify systemd", lambda: notifier.stopping(summary.reason))
     if step_log is not None:
         step_log.close()  # never raises: a failure is kept in step_log.error
@@ -342,6 +348,43 @@ def _search(
         _incomplete(summary, error)
     _log_summary(summary)
     return summary
+
+
+def _stop_motors(backend: RobotBackend) -> bool:
+    """backend.stop(); when the OpenCR is there but did not answer (a timeout, not a lost
+    port: a stalled link, a board busy for a moment), tried again every
+    STOP_RETRY_PERIOD_S for up to STOP_RETRY_S, the retries' own failures not logged, and
+    one line saying how it ended. True once velocity zero and torque off are confirmed."""
+    timeouts = backend.master.timeouts
+    if backend.stop():
+        return True
+    if backend.master.timeouts == timeouts:  # the port is gone: nothing more reaches it
+        return False
+    began_s, tries = time.monotonic(), 1
+    log.disabled = True  # the retries' "not acknowledged" lines: the first said it
+    try:
+        while time.monotonic() - began_s < STOP_RETRY_S:
+            time.sleep(STOP_RETRY_PERIOD_S)
+            tries += 1
+            if backend.stop():
+                break
+        else:
+            tries = -tries
+    finally:
+        log.disabled = False
+    if tries > 0:
+        log.warning(
+            "stop: confirmed on try %d, %.1f s after the first", tries, time.monotonic() - began_s
+        )
+        return True
+    log.error(
+        "stop: not acknowledged in %d tries over %.1f s; the firmware stops the motors %.1f s "
+        "after the last heartbeat",
+        -tries,
+        STOP_RETRY_S,
+        opencr.HEARTBEAT_TIMEOUT_S,
+    )
+    return False
 
 
 def _open_records(records: RunRecords, errors: list[str]) -> tuple[Path | None, _CountedLog | None]:
