@@ -281,6 +281,16 @@ def test_a_model_or_sidecar_that_is_no_regular_file(
     sim_refuses(capsys, tmp_path, short, says)
 
 
+@pytest.mark.parametrize("which", [".onnx", ".json"])
+def test_run_refuses_a_fifo_model_with_status_2_not_1(capsys, models, which):
+    """Exit status 2 (a usage error): the service's Restart=on-failure does not loop on it."""
+    path = models / f"{POLICY}{which}"
+    path.unlink()
+    fifo(path)
+    argv = ["run", "--opencr", "/dev/null", "--sensors", "/dev/null", "--method", POLICY]
+    refused(capsys, argv, "is a FIFO")
+
+
 def test_a_deep_sidecar_is_one_line(capsys, tmp_path, short, models):
     (models / f"{POLICY}.json").write_text("[" * 100_000 + "]" * 100_000)
     sim_refuses(capsys, tmp_path, short, "nests arrays or objects too deeply")

@@ -41,6 +41,7 @@ from osl_lite.config import Motion
 from osl_lite.controller import Decision
 from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
 from osl_lite.inputs import InputError, check_regular, parse_json, size_text
+from osl_lite.outputs import check_destination
 from osl_lite.policy.contract import ContractError
 from osl_lite.policy.dagger import ShadowRecorderFactory
 from osl_lite.policy.runtime import PolicyModel, models_dir
@@ -283,6 +284,7 @@ def _write_npz_atomic(path: Path, **arrays: np.ndarray) -> None:
             np.savez_compressed(handle, **arrays)
             handle.flush()
             os.fsync(handle.fileno())
+        check_destination(path, "--out")  # never renamed over a device, a FIFO, a folder
         os.replace(tmp_name, path)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)
