@@ -113,12 +113,14 @@ class _CountedLog(StepLog):
     def write(self, decision, step_us: float) -> None:
         if self.error:
             return
+        # counted first: a signal that lands between the two leaves the count one ahead
+        # of the rows (the step it cut), never one behind
+        self.rows += 1
         try:
             super().write(decision, step_us)
         except OSError as exc:
+            self.rows -= 1
             self._fail(f"{self.path}: rows after {self.rows} not written: {_reason(exc)}")
-            return
-        self.rows += 1
 
     def close(self) -> None:
         try:
