@@ -4,7 +4,7 @@ A wrong name, option, config file or destination ends with one line on stderr th
 what is valid, and exit status 2; never a traceback. Results are checked writable before
 the work starts, and written whole (osl_lite/outputs.py). Long commands draw a progress
 line on stderr when it is a terminal (`--quiet` turns it off). Ctrl-C stops at once with
-exit status 130.
+exit status 130, SIGTERM with 143 (osl_lite/signals.py), writing nothing partial.
 """
 
 from __future__ import annotations
@@ -18,12 +18,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from osl_lite import signals
 from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, FUSION_VERSIONS, SCENARIO_VERSIONS
+from osl_lite.onnx.models import DETECTOR_FILE
 
 EXIT_USAGE = 2
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
-SHIPPED_DETECTOR = "plume_detector.onnx"  # detector.SHIPPED_MODEL, named in the help
 
 DESCRIPTION = """\
 Odour source localization for a Turtlebot3 (vision and olfaction fusion, and the
@@ -110,7 +111,7 @@ def _add_sim_camera(p: argparse.ArgumentParser) -> None:
         "--detector",
         type=Path,
         metavar="MODEL",
-        help=f"YOLO export in ONNX for --camera rendered (default: models_onnx/{SHIPPED_DETECTOR})",
+        help=f"YOLO export in ONNX for --camera rendered (default: models_onnx/{DETECTOR_FILE})",
     )
 
 
@@ -172,7 +173,7 @@ def _camera_overrides(args: argparse.Namespace, overrides: dict[str, Any]) -> di
         raise UsageError("--detector needs --camera rendered")
     camera = {"mode": args.camera}
     if args.detector is not None:
-        camera["detector_model"] = str(args.detector.resolve())
+        camera["detector_model"] = os.path.abspath(args.detector)  # a link loop is not resolved
     sensors = dict(overrides.get("sensors", {}))
     sensors["camera"] = {**sensors.get("camera", {}), **camera}
     return {**overrides, "sensors": sensors}
@@ -422,12 +423,19 @@ def build_parser() -> argparse.ArgumentParser:
         "--detector",
         type=Path,
         metavar="MODEL",
-        help=f"YOLO export in ONNX for --camera (default: models_onnx/{SHIPPED_DETECTOR})",
+        help=f"YOLO export in ONNX for --camera (default: models_onnx/{DETECTOR_FILE})",
     )
     p.add_argument(
         "--detector-layout",
         default="auto",
         help="its output layout: auto, yolov5, yolov7-grid, yolov7-end2end, yolov8, yolov8-nms",
+    )
+    p.add_argument(
+        "--detector-max-mb",
+        type=_bounded_int(1, 1 << 16),
+        default=256,
+        metavar="MB",
+        help="the largest detector model file read, in MiB (default 256)",
     )
     p.add_argument(
         "--detector-resize",
@@ -607,7 +615,8 @@ def _scenario(scenario_id: str, overrides: dict[str, Any]):
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
-    from osl_lite.outputs import check_writable_dir
+    from osl_lite.controller import Controller
+    from osl_lite.outputs import check_destination, check_writable_dir
     from osl_lite.trials import controller_config_for, run_trial_logged
 
     config_file = _read_config(args.config)
@@ -616,9 +625,12 @@ def cmd_sim(args: argparse.Namespace) -> int:
     _check_rendered(scenario)
     _check_start(args.start, scenario)
     config = controller_config_for(scenario, config_file.controller)
+    Controller(config, args.method)  # a learned method's model checked before --out is made
     check_writable_dir(args.out, "--out")
-    args.out.mkdir(parents=True, exist_ok=True)
     log_path = args.out / "steps.csv"
+    for name in (log_path, args.out / "trajectory.png"):
+        check_destination(name, "--out")
+    args.out.mkdir(parents=True, exist_ok=True)
     recorder = _recorder(args, "sim", scenario, config, seed=args.seed, start=args.start)
     watch = None
     if recorder is not None:
@@ -677,6 +689,7 @@ class _TrialCounter:
         self.progress.update(self.done, self.found, label)
 
     def __call__(self, result) -> None:
+        signals.raise_pending()  # a signal whose first raise was dropped ends it here
         self.done += 1
         self.found += result.outcome == "found"
         self.progress.update(self.done, self.found)
@@ -832,7 +845,7 @@ def cmd_lab_compare(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     from osl_lite.sweep.grid import check_cells, read_grid
-    from osl_lite.sweep.run import SUMMARY_NAME, plan, run_sweep, summary_table
+    from osl_lite.sweep.run import SUMMARY_NAME, plan, run_sweep, summary_table, sweep_lock
 
     grid = read_grid(args.grid)
     cells = check_cells(grid)  # every cell's scenario and controller, before any trial
@@ -854,8 +867,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         )
 
     try:
-        with contextlib.closing(executor):
+        with sweep_lock(args.out), contextlib.closing(executor):
             summary = run_sweep(grid, planned, args.out, executor, on_cell, on_result=counter)
+    except OSError as exc:  # a full disk: the cells written are kept, the command resumes
+        counter.progress.close()
+        print(
+            f"osl-lite: error: sweep: cannot write in {args.out}: {exc.strerror or exc}; the "
+            f"cells written are kept and the same command resumes",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
     except KeyboardInterrupt:
         counter.progress.close()
         finished = sum(1 for p in to_run if (args.out / p.checked.cell.file_name).exists())
@@ -900,6 +921,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     def announce(name: str) -> None:
         nonlocal measured
+        signals.raise_pending()
         progress.update(measured, note=f"measuring {name}")
         measured += 1
 
@@ -933,6 +955,7 @@ def cmd_plume_stats(args: argparse.Namespace) -> int:
 
     def on_seed(_: int) -> None:
         nonlocal done
+        signals.raise_pending()
         done += 1
         progress.update(done)
 
@@ -1074,17 +1097,18 @@ def _camera(args: argparse.Namespace):
         if args.detector is not None:
             raise UsageError("--detector needs --camera SOURCE")
         return None
-    from osl_lite.hw.camera import CameraVision
-    from osl_lite.perception.detector import (
-        SHIPPED_MODEL,
-        ModelRefused,
-        PlumeDetector,
-        sidecar_options,
-    )
+    from osl_lite.hw.camera import CameraVision, check_source
+    from osl_lite.inputs import InputError
+    from osl_lite.onnx.models import detector_model
+    from osl_lite.perception.detector import ModelRefused, PlumeDetector, sidecar_options
 
+    try:
+        check_source(args.camera)  # a file must be a regular one: a FIFO would hang OpenCV
+    except InputError as exc:
+        raise UsageError(f"--camera: {exc}") from None
     model = args.detector
     if model is None:
-        model = SHIPPED_MODEL
+        model = detector_model()
         if not model.is_file():
             raise UsageError(
                 f"--camera {args.camera}: no plume detector model at {model} (none is shipped "
@@ -1096,7 +1120,7 @@ def _camera(args: argparse.Namespace):
             options["layout"] = args.detector_layout
         if args.detector_resize != "letterbox":
             options["resize"] = args.detector_resize
-        detector = PlumeDetector(model, **options)
+        detector = PlumeDetector(model, max_bytes=args.detector_max_mb << 20, **options)
     except ModelRefused as exc:
         raise UsageError(f"--detector {model}: {exc}") from None
     return CameraVision(args.camera, detector)
@@ -1165,6 +1189,9 @@ def cmd_demos(args: argparse.Namespace) -> int:
     from osl_lite.policy.demos import record, train_scenarios
 
     check_writable_file(args.out, "--out")
+    repeated = sorted({a for a in args.arenas if args.arenas.count(a) > 1})
+    if repeated:
+        raise UsageError(f"--arenas: {' '.join(repeated)} given twice; each arena once")
     scenarios = train_scenarios(
         args.scenario_version, tuple(args.arenas), args.random_arenas, args.random_arenas_from
     )
@@ -1233,33 +1260,41 @@ class Interrupted(Exception):
 
 
 def main(argv: list[str] | None = None) -> int:
+    from osl_lite import signals
     from osl_lite.cluster import ClusterError
+    from osl_lite.inputs import InputError
     from osl_lite.outputs import OutputError
     from osl_lite.params import ConfigError
     from osl_lite.policy.contract import ContractError
     from osl_lite.trials import TrialFailed
 
+    previous = signals.handlers()
+    signals.install()  # SIGTERM ends a command as Ctrl-C does, with 143
     try:
         try:
             args = build_parser().parse_args(argv)
         except SystemExit as exc:  # --help printed its text
             return exc.code if isinstance(exc.code, int) else EXIT_USAGE
         return COMMANDS[args.command](args)
-    except (UsageError, ConfigError, OutputError, ContractError, ClusterError) as exc:
+    except (UsageError, ConfigError, OutputError, ContractError, ClusterError, InputError) as exc:
         print(f"osl-lite: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except TrialFailed as exc:
         print(f"osl-lite: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_FAILED
     except Interrupted as exc:
+        signals.delivered()
         print(f"osl-lite: {exc}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return signals.exit_status()
     except KeyboardInterrupt:
+        signals.delivered()
         print("osl-lite: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return signals.exit_status()
     except BrokenPipeError:  # output piped into `head` and closed: not an error of ours
         sys.stderr.close()
         return 0
+    finally:
+        signals.restore(previous)
 
 
 if __name__ == "__main__":

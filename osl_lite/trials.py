@@ -33,11 +33,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
-from osl_lite import behaviours
+from osl_lite import behaviours, signals
 from osl_lite.arbiter import BEHAVIOURS, METHOD_TABLES
 from osl_lite.config import ControllerConfig, Motion
 from osl_lite.controller import Controller
 from osl_lite.loop import SimBackend, run_loop
+from osl_lite.outputs import check_destination
 from osl_lite.params import ConfigError, override
 from osl_lite.sim.env import OUTCOMES, OslEnv
 from osl_lite.sim.scenarios import Scenario, get_scenario
@@ -52,6 +53,7 @@ FUSION_NAVIGATION_ACTS = (behaviours.vision, behaviours.olfaction, behaviours.cr
 # time (README, Benchmarks) and 15 MB of per-trial rows in the JSON (151 bytes a trial);
 # a larger study is several runs with other --seed values.
 MAX_TRIALS = 100_000
+WAIT_CHECK_S = 0.25  # [s] the worker pool looks for a pending signal this often
 
 
 class TrialFailed(RuntimeError):
@@ -184,6 +186,7 @@ def run_trial_logged(
     partial = log_path.with_name(f".{log_path.name}.{os.getpid()}.tmp")
     try:
         outcome = run_trial(scenario, method, config, seed, start, str(partial), log_factory, watch)
+        check_destination(log_path, "--logs")  # never renamed over a device or a FIFO
         os.replace(partial, log_path)
     finally:
         partial.unlink(missing_ok=True)
@@ -324,7 +327,9 @@ def _run_in_workers(
                 busy.add(conn)
             if not busy:
                 break
-            for conn in multiprocessing.connection.wait(list(busy)):
+            ready = multiprocessing.connection.wait(list(busy), timeout=WAIT_CHECK_S)
+            signals.raise_pending()  # a signal whose first raise was dropped (at a fork)
+            for conn in ready:
                 try:
                     index, result, error = conn.recv()
                 except EOFError:
@@ -355,6 +360,7 @@ def _run_in_workers(
 def _worker_main(conn: Any, setup: tuple) -> None:
     """A trial worker: jobs in, (index, result, error line) out, until None."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler: a kill ends it
     scenario, method, config, logs_dir, log_factory = setup
     while (job := conn.recv()) is not None:
         index, seed, start = job

@@ -19,6 +19,11 @@ summary are always written.
 | a device lost mid-run ("OpenCR on PORT disconnected") | fault | 1 |
 | any other exception         | fault    | 1           |
 | a device missing or wrong at start-up | StartError (one line) | 1 |
+| any of the above but a signal, the motors confirmed stopped, and a record (the run's folder, steps.csv, run.json) not written whole: a full or failing disk | as above | 3 |
+
+The stop path never raises: the motors are stopped first, then each record is written
+best-effort, each failure one line in the log (and in run.json's `record_errors` when
+run.json itself could be written, else a line saying why it was not).
 
 A camera (`camera`, `--camera SOURCE`, osl_lite/hw/camera.py) captures and detects in its
 own thread from before start-up to the end; each frame's vision is its newest detection
@@ -39,7 +44,9 @@ motors are stopped. Without one nothing of it is imported.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import json
 import logging
 import time
 from collections.abc import Callable
@@ -65,7 +72,7 @@ from osl_lite.hw.task import SearchTask
 from osl_lite.hw.transport import DeviceDisconnected, DevicePort, open_port
 from osl_lite.hw.windsonic.link import WindSonicSilent
 from osl_lite.loop import run_loop
-from osl_lite.outputs import write_json_atomic
+from osl_lite.outputs import write_text_atomic
 from osl_lite.steplog import StepLog
 from osl_lite.types import STOP, Pose, VisionSample
 
@@ -77,14 +84,63 @@ log = logging.getLogger("osl_lite.robot")
 STEP_LOG = "steps.csv"  # in each run's folder, with run.json
 
 
+EXIT_RECORD_INCOMPLETE = 3  # the motors stopped (confirmed), a record could not be written
+STOP_RETRY_S = 3.0  # [s] a stop the OpenCR did not acknowledge is tried again this long
+STOP_RETRY_PERIOD_S = 0.25  # [s] between those tries
+_DEVICE_ERRORS = (DxlTimeout, StatusError)  # a device's failure to answer: one line, no trace
+
+
+def _reason(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    return f"{type(exc).__name__}: {exc}"
+
+
 class _CountedLog(StepLog):
-    """The step log, counting its rows (the steps completed when a run is cut short)."""
+    """The step log, counting its rows (the steps completed when a run is cut short).
+
+    It never raises once open: a write or a flush that fails (a full disk) is logged in
+    one line, kept in `error`, and the rows after it are dropped; the search goes on."""
 
     rows = 0
+    error = ""
+
+    def __init__(self, path: Path) -> None:
+        try:
+            super().__init__(path)
+        except OSError:
+            handle = getattr(self, "_file", None)
+            if handle is not None:  # opened, its header not flushed: dropped quietly
+                with contextlib.suppress(OSError):
+                    handle.close()
+            raise
 
     def write(self, decision, step_us: float) -> None:
-        super().write(decision, step_us)
+        if self.error:
+            return
+        # counted first: a signal that lands between the two leaves the count one ahead
+        # of the rows (the step it cut), never one behind
         self.rows += 1
+        try:
+            super().write(decision, step_us)
+        except OSError as exc:
+            self.rows -= 1
+            self._fail(f"{self.path}: rows after {self.rows} not written: {_reason(exc)}")
+
+    def close(self) -> None:
+        try:
+            super().close()
+        except OSError as exc:
+            self._fail(f"{self.path}: its last rows not written: {_reason(exc)}")
+
+    def _fail(self, reason: str) -> None:
+        if not self.error:
+            self.error = reason
+            log.error("step log: %s; the record of this run is incomplete", reason)
+        try:
+            self._file.close()
+        except OSError:
+            pass  # the buffer is dropped with the file; the error above says so
 
 
 class RunHook(Protocol):
@@ -132,6 +188,7 @@ class RunSummary:
     camera_detections: int = 0  # boxes those frames gave, every class
     camera_frames_refused: int = 0  # frames the detector could not read
     camera_error: str = ""  # why the camera stopped ("" while it ran to the end)
+    record_errors: list[str] = field(default_factory=list)  # what of the record is missing
 
 
 def run_robot(
@@ -222,10 +279,40 @@ def run_robot(
         if camera is not None:
             for key, value in camera.counters().items():
                 setattr(summary, key, value)
-        run_dir = Path(summary.run_dir) if summary.run_dir else records.new_run()
-        summary.run_dir = str(run_dir)
-        write_json_atomic(run_dir / "run.json", dataclasses.asdict(summary))
+        _write_run_json(summary, records)
     return summary
+
+
+def _incomplete(summary: RunSummary, error: str) -> None:
+    """A record that could not be written: kept, and the exit status says so (3) unless
+    a signal's (130 / 143: the stop was asked for) or the motors are not confirmed."""
+    summary.record_errors.append(error)
+    if summary.exit_code in (0, EXIT_FAULT) and summary.motors_stopped:
+        summary.exit_code = EXIT_RECORD_INCOMPLETE
+
+
+def _write_run_json(summary: RunSummary, records: RunRecords) -> None:
+    """run.json in the run's folder (made now if the run never started); never raises:
+    a failure is one line in the log and exit status 3."""
+    try:
+        run_dir = Path(summary.run_dir) if summary.run_dir else records.new_run()
+    except Exception as exc:
+        _incomplete(summary, f"no run folder under {records.out_dir}: {_reason(exc)}")
+        log.error("run.json not written: no run folder under %s: %s", records.out_dir, _reason(exc))
+        return
+    summary.run_dir = str(run_dir)
+    path = run_dir / "run.json"
+    try:
+        text = json.dumps(dataclasses.asdict(summary), indent=2) + "\n"
+    except (TypeError, ValueError) as exc:  # a counter that is not JSON: a bug, said so
+        _incomplete(summary, f"{path}: {_reason(exc)}")
+        log.error("run.json not written: %s", _reason(exc))
+        return
+    try:
+        write_text_atomic(path, text)
+    except Exception as exc:  # a full disk, a read-only remount, a folder removed
+        _incomplete(summary, f"{path}: {_reason(exc)}")
+        log.error("run.json not written: %s: %s", path, _reason(exc))
 
 
 def _search(
@@ -238,11 +325,11 @@ def _search(
 ) -> RunSummary:
     step_log: _CountedLog | None = None
     run_dir: Path | None = None
+    record_errors: list[str] = []
     try:
         _start(backend)
-        run_dir = records.new_run()
-        step_log = _CountedLog(run_dir / STEP_LOG)
-        if hook is not None:
+        run_dir, step_log = _open_records(records, record_errors)
+        if hook is not None and run_dir is not None:
             controller = hook.start(run_dir, controller, backend.t0_s)
         notifier.ready("searching")
         backend.pending_stop = guard.raise_pending
@@ -262,23 +349,93 @@ def _search(
     except SafetyStop as exc:  # a signal, a stale device, a lost one, a wrong pose
         summary = _stop_summary(exc, guard.stop_requested or backend.fault)
     except Exception as exc:  # the robot stops whatever went wrong
-        log.exception("exception in the control loop")
+        if isinstance(exc, _DEVICE_ERRORS):  # a device that did not answer: one line
+            log.error("control loop: %s: %s", type(exc).__name__, exc)
+        else:  # a bug: its traceback is what finds it
+            log.exception("exception in the control loop")
         summary = _exception_summary(exc, guard.stop_requested or backend.fault)
     guard.hold()  # from here on a signal cannot interrupt the stop
+    # the motors first; then the records, each best-effort (a full disk is one line)
+    summary.motors_stopped = _stop_motors(backend)
+    _best_effort("notify systemd", lambda: notifier.stopping(summary.reason))
     if step_log is not None:
-        step_log.close()
+        step_log.close()  # never raises: a failure is kept in step_log.error
         if summary.outcome in ("stopped", "fault"):
             summary.steps = step_log.rows  # the steps completed before the cut
+        if step_log.error:
+            record_errors.append(step_log.error)
     if run_dir is not None:
         summary.run_dir = str(run_dir)
         summary.log_path = str(run_dir / STEP_LOG)
-    notifier.stopping(summary.reason)
-    summary.motors_stopped = backend.stop()
-    _fill_counters(summary, backend)
+    _best_effort("count the links", lambda: _fill_counters(summary, backend))
     if hook is not None:
-        hook.finish(summary)
+        _best_effort("finish the recording", lambda: hook.finish(summary))
+    for error in record_errors:
+        _incomplete(summary, error)
     _log_summary(summary)
     return summary
+
+
+def _stop_motors(backend: RobotBackend) -> bool:
+    """backend.stop(); when the OpenCR is there but did not answer (a timeout, not a lost
+    port: a stalled link, a board busy for a moment), tried again every
+    STOP_RETRY_PERIOD_S for up to STOP_RETRY_S, the retries' own failures not logged, and
+    one line saying how it ended. True once velocity zero and torque off are confirmed."""
+    timeouts = backend.master.timeouts
+    if backend.stop():
+        return True
+    if backend.master.timeouts == timeouts:  # the port is gone: nothing more reaches it
+        return False
+    began_s, tries = time.monotonic(), 1
+    log.disabled = True  # the retries' "not acknowledged" lines: the first said it
+    try:
+        while time.monotonic() - began_s < STOP_RETRY_S:
+            time.sleep(STOP_RETRY_PERIOD_S)
+            tries += 1
+            if backend.stop():
+                break
+        else:
+            tries = -tries
+    finally:
+        log.disabled = False
+    if tries > 0:
+        log.warning(
+            "stop: confirmed on try %d, %.1f s after the first", tries, time.monotonic() - began_s
+        )
+        return True
+    log.error(
+        "stop: not acknowledged in %d tries over %.1f s; the firmware stops the motors %.1f s "
+        "after the last heartbeat",
+        -tries,
+        STOP_RETRY_S,
+        opencr.HEARTBEAT_TIMEOUT_S,
+    )
+    return False
+
+
+def _open_records(records: RunRecords, errors: list[str]) -> tuple[Path | None, _CountedLog | None]:
+    """The run's folder and its step log; a failure (a full disk) is one line in the log
+    and in `errors`, and the search runs without that record."""
+    try:
+        run_dir = records.new_run()
+    except OSError as exc:
+        errors.append(f"no run folder under {records.out_dir}: {_reason(exc)}")
+        log.error("run record: %s; the search goes on without it", errors[-1])
+        return None, None
+    try:
+        return run_dir, _CountedLog(run_dir / STEP_LOG)
+    except OSError as exc:
+        errors.append(f"{run_dir / STEP_LOG}: not written: {_reason(exc)}")
+        log.error("step log: %s; the search goes on without it", errors[-1])
+        return run_dir, None
+
+
+def _best_effort(what: str, action: Callable[[], object]) -> None:
+    """Run one step of the stop path that is not the motors; a failure is one line."""
+    try:
+        action()
+    except Exception as exc:
+        log.error("stopping: could not %s: %s", what, _reason(exc))
 
 
 def _log_summary(summary: RunSummary) -> None:

@@ -20,10 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
+from osl_lite.onnx.models import detector_model
 from osl_lite.params import ConfigError
 from osl_lite.perception.detector import (
-    SHIPPED_MODEL,
     Detection,
+    FrameRefused,
     ModelRefused,
     PlumeDetector,
     plume_box,
@@ -37,8 +38,9 @@ from osl_lite.types import PlumeBox, Pose, VisionSample
 
 
 def model_path(params: CameraParams) -> Path:
-    """The detector_model setting, or the shipped model; ConfigError when neither exists."""
-    path = Path(params.detector_model) if params.detector_model else SHIPPED_MODEL
+    """The detector_model setting, or the shipped model (onnx/models.py, which honours
+    OSL_LITE_MODELS_DIR); ConfigError when neither exists."""
+    path = Path(params.detector_model) if params.detector_model else detector_model()
     if not path.is_file():
         raise ConfigError(
             f"camera.detector_model: no ONNX model at {path}; give a YOLO export "
@@ -73,6 +75,7 @@ class RenderedCamera(CameraOracle):
         self.frames_rendered = 0
         self.on_detected: Callable[[float, np.ndarray, list[Detection]], None] | None = None
         self._capture_s = 0.0
+        self.frames_refused = 0  # frames whose detector outputs were not readable rows
 
     def reset(self) -> None:
         super().reset()
@@ -96,7 +99,11 @@ class RenderedCamera(CameraOracle):
             self.lighting = new_lighting(self.renderer.p, rng)
         image = self.renderer.render(self.plume.time_s, pose, self.plume, self.lighting, rng)
         self.frames_rendered += 1
-        detections = self.detector.detect(image)
+        try:
+            detections = self.detector.detect(image)
+        except FrameRefused:  # outputs the layout cannot read: counted, no box this frame
+            self.frames_refused += 1
+            return None
         if self.on_detected is not None:
             self.on_detected(self._capture_s, image, detections)
         return plume_box(detections, 0, image.shape[1])
