@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
+from osl_lite.sim_options import DEFAULT_SCENARIO_VERSION, MAX_TRIALS, SCENARIO_VERSIONS
 
 EXIT_USAGE = 2
 EXIT_FAILED = 1
@@ -145,8 +145,6 @@ def _check_rendered(scenario) -> None:
 
 
 def _add_trials_options(p: argparse.ArgumentParser, required: bool) -> None:
-    from osl_lite.trials import MAX_TRIALS
-
     p.add_argument(
         "--trials",
         type=_bounded_int(1, MAX_TRIALS),
@@ -1030,12 +1028,24 @@ class Interrupted(Exception):
     """Ctrl-C: one line says what was done, exit status 130."""
 
 
+def _loaded_errors(names: tuple[tuple[str, str], ...]) -> tuple[type[Exception], ...]:
+    """The exception classes (module, class) of the modules this command loaded: one of a
+    module never imported cannot have been raised, and importing it only to catch it
+    would load the simulator into the robot's commands (tests/test_imports.py)."""
+    return tuple(
+        getattr(sys.modules[module], name) for module, name in names if module in sys.modules
+    )
+
+
+# Raised by the simulator side only: caught when their modules were loaded.
+USAGE_ERRORS_OF = (("osl_lite.cluster", "ClusterError"),)
+FAILURES_OF = (("osl_lite.trials", "TrialFailed"),)
+
+
 def main(argv: list[str] | None = None) -> int:
-    from osl_lite.cluster import ClusterError
     from osl_lite.outputs import OutputError
     from osl_lite.params import ConfigError
     from osl_lite.policy.contract import ContractError
-    from osl_lite.trials import TrialFailed
 
     try:
         try:
@@ -1043,12 +1053,9 @@ def main(argv: list[str] | None = None) -> int:
         except SystemExit as exc:  # --help printed its text
             return exc.code if isinstance(exc.code, int) else EXIT_USAGE
         return COMMANDS[args.command](args)
-    except (UsageError, ConfigError, OutputError, ContractError, ClusterError) as exc:
+    except (UsageError, ConfigError, OutputError, ContractError) as exc:
         print(f"osl-lite: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
-    except TrialFailed as exc:
-        print(f"osl-lite: error: {_one_line(exc)}", file=sys.stderr)
-        return EXIT_FAILED
     except Interrupted as exc:
         print(f"osl-lite: {exc}", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -1058,6 +1065,14 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into `head` and closed: not an error of ours
         sys.stderr.close()
         return 0
+    except Exception as exc:
+        if isinstance(exc, _loaded_errors(USAGE_ERRORS_OF)):
+            print(f"osl-lite: error: {_one_line(exc)}", file=sys.stderr)
+            return EXIT_USAGE
+        if isinstance(exc, _loaded_errors(FAILURES_OF)):
+            print(f"osl-lite: error: {_one_line(exc)}", file=sys.stderr)
+            return EXIT_FAILED
+        raise
 
 
 if __name__ == "__main__":

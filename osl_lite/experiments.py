@@ -22,8 +22,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-SCENARIO_VERSIONS = (1, 2)
-DEFAULT_SCENARIO_VERSION = 2  # the meandering wind of issue 9 (docs/plume.md)
+from osl_lite.sim_options import DEFAULT_SCENARIO_VERSION as DEFAULT_SCENARIO_VERSION
+from osl_lite.sim_options import SCENARIO_VERSIONS
 
 
 @dataclass(frozen=True)

@@ -43,6 +43,7 @@ from osl_lite.sim.env import OUTCOMES, OslEnv
 from osl_lite.sim.scenarios import Scenario, get_scenario
 from osl_lite.sim.sensors import clean_air_adc_counts
 from osl_lite.sim.shortest_path import shortest_path_m
+from osl_lite.sim_options import MAX_TRIALS
 from osl_lite.steplog import StepLog
 
 # 001's navigation rows, which drive at motion.cruise_mps
@@ -51,7 +52,6 @@ FUSION_NAVIGATION_ACTS = (behaviours.vision, behaviours.olfaction, behaviours.cr
 # 100,000 searches of at most 200 s are at most 19 core-hours at the bench's 293x real
 # time (README, Benchmarks) and 15 MB of per-trial rows in the JSON (151 bytes a trial);
 # a larger study is several runs with other --seed values.
-MAX_TRIALS = 100_000
 
 
 class TrialFailed(RuntimeError):
