@@ -48,6 +48,11 @@ def pytest_configure(config: pytest.Config) -> None:
         "realtime: drives the emulator or the robot command on the wall clock (a separate "
         "process cannot share the simulated one); kept to a few seconds",
     )
+    config.addinivalue_line(
+        "markers",
+        "slow: downloads from the package registry (tests/test_robot_wheels.py); CI runs it, "
+        "`-m 'not slow'` leaves it out",
+    )
 
 
 @pytest.fixture(scope="session")

@@ -15,6 +15,7 @@ from osl_lite.controller import Controller
 from osl_lite.loop import SimBackend, run_loop
 from osl_lite.perception.percept import Percept
 from osl_lite.policy import demos
+from osl_lite.policy.provenance import read_provenance
 from osl_lite.policy.contract import ContractError
 from osl_lite.policy.memory import MEMORY_NAMES
 from osl_lite.policy.numpy_forward import NumpyPolicy
@@ -176,7 +177,7 @@ def test_onnx_agrees_with_torch_to_1e_5(name):
     spec.loader.exec_module(train)
     path = models_dir() / f"{name}.onnx"
     model = PolicyModel.load(path)
-    training = model.sidecar["training"]
+    training = read_provenance(path)["training"]
     net = train.build_model(
         torch,
         model.sidecar["architecture"],
@@ -219,7 +220,7 @@ def test_a_tiny_seeded_training_run_lowers_its_loss(tmp_path):
     out = tmp_path / "fnn-tiny.onnx"
     argv = ["--dataset", str(dataset), "--arch", "fnn", "--out", str(out), "--epochs", "4"]
     assert train.main([*argv, "--hidden", "16", "--layers", "2"]) == 0
-    training = json.loads(out.with_suffix(".json").read_text())["training"]
+    training = read_provenance(out)["training"]
     losses = training["train_mse_by_epoch"]
     assert len(losses) == 4 and losses[-1] < losses[0]
     PolicyModel.load(out)  # what it exported passes the contract
@@ -227,7 +228,7 @@ def test_a_tiny_seeded_training_run_lowers_its_loss(tmp_path):
     mirrored = tmp_path / "fnn-mirrored.onnx"
     argv = ["--dataset", str(dataset), "--arch", "fnn", "--out", str(mirrored), "--epochs", "1"]
     assert train.main([*argv, "--hidden", "16", "--layers", "2", "--mirror"]) == 0
-    with_mirrors = json.loads(mirrored.with_suffix(".json").read_text())["training"]
+    with_mirrors = read_provenance(mirrored)["training"]
     plain, more = training["samples_train_val_test"], with_mirrors["samples_train_val_test"]
     assert more[1:] == plain[1:]  # validation and test are not reflected
     assert 3 * plain[0] < more[0] < 4 * plain[0] and with_mirrors["augmentation"]
@@ -235,7 +236,7 @@ def test_a_tiny_seeded_training_run_lowers_its_loss(tmp_path):
     shifted = tmp_path / "fnn-shifted.onnx"
     argv = ["--dataset", str(dataset), "--arch", "fnn", "--out", str(shifted), "--epochs", "2"]
     assert train.main([*argv, "--hidden", "16", "--layers", "2", "--shift-m", "1.5"]) == 0
-    with_shift = json.loads(shifted.with_suffix(".json").read_text())["training"]
+    with_shift = read_provenance(shifted)["training"]
     assert with_shift["translation_m"] == 1.5
     assert with_shift["samples_train_val_test"] == plain
     assert with_shift["train_mse_by_epoch"] != training["train_mse_by_epoch"][:2]

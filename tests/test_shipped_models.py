@@ -77,3 +77,27 @@ def test_an_installed_copy_is_found_from_another_folder(tmp_path):
     assert Path(package).parent == (site / "osl_lite").resolve()  # the copy, not the checkout
     assert Path(models) == installed
     assert Path(detector) == installed / "plume_detector.onnx"
+
+
+def test_training_records_stay_in_the_repository():
+    """Each policy model's training record is in models_onnx/provenance/, about its own
+    ONNX file, and no data-files pattern carries it (the robot installs contracts only)."""
+    import hashlib
+    import json
+
+    from osl_lite.policy.provenance import FOLDER as PROVENANCE, provenance_path, read_provenance
+
+    patterns = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"][
+        "data-files"
+    ]["/".join(INSTALLED_PARTS)]
+    carried = {Path(p) for pattern in patterns for p in glob.glob(str(ROOT / pattern))}
+    policies = sorted((ROOT / FOLDER).glob("*-*.onnx"))
+    assert len(policies) == 4
+    for model in policies:
+        record = read_provenance(model)
+        assert record["onnx_sha256"] == hashlib.sha256(model.read_bytes()).hexdigest()
+        assert record["training"]["layers"] and record["provenance"]
+        sidecar = json.loads(model.with_suffix(".json").read_text())
+        assert "training" not in sidecar and "provenance" not in sidecar
+        assert provenance_path(model) not in carried
+    assert not any(PROVENANCE in p.parts for p in carried)

@@ -35,6 +35,7 @@ from osl_lite.config import ControllerConfig
 from osl_lite.outputs import write_json_atomic
 from osl_lite.policy import augment, demos
 from osl_lite.policy.contract import make_sidecar
+from osl_lite.policy.provenance import make_provenance, provenance_path
 from osl_lite.policy.memory import MemoryParams, with_memory
 from osl_lite.policy.state import COMMAND_SIZE
 from osl_lite.policy.train_arenas import training_scenario
@@ -395,11 +396,14 @@ def main(argv: list[str] | None = None) -> int:
     if len(args.dataset) == 1:
         provenance["dataset_file"] = args.dataset[0].name
     name = args.out.stem
-    sidecar = make_sidecar(name, args.arch, window, norm, training, provenance, memory=memory)
+    sidecar = make_sidecar(name, args.arch, window, norm, memory=memory)
     write_json_atomic(args.out.with_suffix(".json"), sidecar)
+    record = make_provenance(args.out, training, provenance)  # after the export: its SHA-256
+    provenance_path(args.out).parent.mkdir(exist_ok=True)
+    write_json_atomic(provenance_path(args.out), record)
     write_golden(args.out, sidecar, x_test[:8], torch, model)
     plot_losses(args.out.with_suffix(".loss.png"), name, history, best_epoch)
-    print(f"wrote {args.out}, {args.out.with_suffix('.json')}")
+    print(f"wrote {args.out}, {args.out.with_suffix('.json')}, {provenance_path(args.out)}")
     return 0
 
 

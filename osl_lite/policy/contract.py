@@ -18,8 +18,10 @@
 | normalisation   | state_mean, state_std (8 each), command_mean, command_std (2 each)|
 |                 | (n each with M) the network reads (S - mean) / std and writes     |
 |                 | (C - mean) / std                                                  |
-| training        | how it was trained (epochs, early stop, split, test MSE, ...)     |
-| provenance      | the dataset's provenance (policy/demos.py)                        |
+
+How the network was trained and on what are not in the sidecar: they stay in the
+repository, in models_onnx/provenance/NAME.json (osl_lite/policy/provenance.py), which the
+robot's install does not carry.
 
 `check_contract` refuses, with one line saying what differs, a sidecar that does not
 match this package's S and C or is malformed, and an ONNX file whose inputs, outputs,
@@ -65,8 +67,6 @@ def make_sidecar(
     architecture: str,
     window_length: int,
     normalisation: dict[str, list[float]],
-    training: dict[str, Any],
-    provenance: dict[str, Any],
     input_name: str = "state",
     output_name: str = "command",
     memory: MemoryParams | None = None,
@@ -88,8 +88,6 @@ def make_sidecar(
         "command_names": list(COMMAND_NAMES),
         "output_meaning": OUTPUT_MEANING,
         "normalisation": normalisation,
-        "training": training,
-        "provenance": provenance,
     }
     if memory is not None:
         sidecar["memory"] = memory.to_dict()

@@ -42,6 +42,7 @@ from osl_lite.config import Motion
 from osl_lite.controller import Decision
 from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
 from osl_lite.policy.dagger import ShadowRecorderFactory
+from osl_lite.policy.provenance import read_provenance
 from osl_lite.policy.runtime import models_dir
 from osl_lite.policy.state import (
     COMMAND_NAMES,
@@ -248,7 +249,7 @@ def record(
 def _model_identity(method: str) -> dict[str, Any]:
     """The driver's ONNX file: its name, SHA-256 and the datasets it was trained on."""
     path = models_dir() / f"{method}.onnx"
-    trained_on = json.loads(path.with_suffix(".json").read_text(encoding="utf-8"))["provenance"]
+    trained_on = read_provenance(path)["provenance"]
     files = [trained_on.get("dataset_file")] if "dataset_file" in trained_on else []
     files += [d["dataset_file"] for d in trained_on.get("datasets", [])]
     return {
