@@ -22,8 +22,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from osl_lite.sim_options import DEFAULT_SCENARIO_VERSION as DEFAULT_SCENARIO_VERSION
-from osl_lite.sim_options import SCENARIO_VERSIONS
+# the versions' home is sim_options.py (the parser reads them there); named here too
+from osl_lite.sim_options import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS  # noqa: F401
 
 
 @dataclass(frozen=True)

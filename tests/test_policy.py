@@ -15,11 +15,11 @@ from osl_lite.controller import Controller
 from osl_lite.loop import SimBackend, run_loop
 from osl_lite.perception.percept import Percept
 from osl_lite.policy import demos
-from osl_lite.policy.provenance import read_provenance
 from osl_lite.policy.contract import ContractError
 from osl_lite.policy.memory import MEMORY_NAMES
 from osl_lite.policy.numpy_forward import NumpyPolicy
 from osl_lite.policy.planner import PolicyPlanner
+from osl_lite.policy.provenance import read_provenance
 from osl_lite.policy.runtime import PolicyModel, models_dir
 from osl_lite.policy.state import STATE_NAMES, StateFunction
 from osl_lite.policy.window import StateWindow, trial_windows

@@ -85,7 +85,8 @@ def test_training_records_stay_in_the_repository():
     import hashlib
     import json
 
-    from osl_lite.policy.provenance import FOLDER as PROVENANCE, provenance_path, read_provenance
+    from osl_lite.policy.provenance import FOLDER as PROVENANCE
+    from osl_lite.policy.provenance import provenance_path, read_provenance
 
     patterns = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"][
         "data-files"

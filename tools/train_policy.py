@@ -35,8 +35,8 @@ from osl_lite.config import ControllerConfig
 from osl_lite.outputs import write_json_atomic
 from osl_lite.policy import augment, demos
 from osl_lite.policy.contract import make_sidecar
-from osl_lite.policy.provenance import make_provenance, provenance_path
 from osl_lite.policy.memory import MemoryParams, with_memory
+from osl_lite.policy.provenance import make_provenance, provenance_path
 from osl_lite.policy.state import COMMAND_SIZE
 from osl_lite.policy.train_arenas import training_scenario
 from osl_lite.policy.window import trial_windows
