@@ -21,6 +21,8 @@ from osl_lite.robot_geometry import DISC_RADIUS_M, WHEEL_SEPARATION_M
 
 # Odour detectors by `threshold.kind`: baseline-and-noise (section 3.1) or exponential average.
 THRESHOLD_KINDS: tuple[str, ...] = ("baseline-noise", "ema")
+# How the source is declared (Declare.rule): near a known source, or by the sensors.
+DECLARE_RULES: tuple[str, ...] = ("known-source", "sensors")
 
 
 @dataclass(frozen=True)
@@ -110,11 +112,24 @@ class Detection(Params):
 
 @dataclass(frozen=True)
 class Declare(Params):
-    """Source declaration by proximity to a known source, as 001 scores a run (benchmarking)."""
+    """How the controller declares the source. rule "known-source": by proximity to a known
+    source, as 001 scores a run (benchmarking); rule "sensors": when, for hold_s without a
+    break, the MQ-3 reads odour_margin_adc above threshold.clean_air_adc and the plume box
+    is at least box_width_fraction of the image wide (a site's [end], osl_lite/site.py)."""
 
     source_x_m: float | None = param(None, "m", -1e3, 1e3, "scenario")
     source_y_m: float | None = param(None, "m", -1e3, 1e3, "scenario")
     radius_m: float = param(0.9, "m", 0.0, 10.0, "[001] section 3.6")
+    rule: str = param("known-source", "", None, None, "site [end] rule")
+    odour_margin_adc: float = param(150.0, "ADC counts", 1.0, 1023.0, "[G] the plume's core")
+    box_width_fraction: float = param(0.4, "", 0.05, 1.0, "[G] the plume fills the view")
+    hold_s: float = param(1.0, "s", 0.0, 60.0, "[G] 10 steps at 10 Hz")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.rule not in DECLARE_RULES:
+            valid = ", ".join(DECLARE_RULES)
+            raise ConfigError(f"rule = {self.rule!r} is not a declaration rule: valid are {valid}")
 
 
 @dataclass(frozen=True)
@@ -246,36 +261,37 @@ class ConfigFile:
     robot: dict[str, Any] = field(default_factory=dict)
 
 
-def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file; any reason it cannot be read is a ConfigError with the reason."""
+def read_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
+    """Read a TOML file; any reason it cannot be read is a ConfigError with the reason
+    (`what` names the file in it: "config file", "site file")."""
     try:
         with open(path, "rb") as handle:
             raw = handle.read(MAX_CONFIG_BYTES + 1)
     except FileNotFoundError:
-        raise ConfigError(f"config file not found: {path}") from None
+        raise ConfigError(f"{what} not found: {path}") from None
     except IsADirectoryError:
-        raise ConfigError(f"config file {path} is a directory, expected a TOML file") from None
+        raise ConfigError(f"{what} {path} is a directory, expected a TOML file") from None
     except PermissionError:
-        raise ConfigError(f"cannot read config file {path}: permission denied") from None
+        raise ConfigError(f"cannot read {what} {path}: permission denied") from None
     except OSError as exc:
-        raise ConfigError(f"cannot read config file {path}: {exc.strerror or exc}") from None
+        raise ConfigError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
     if len(raw) > MAX_CONFIG_BYTES:
-        raise ConfigError(f"config file {path} is over {MAX_CONFIG_BYTES} bytes: not a TOML config")
+        raise ConfigError(f"{what} {path} is over {MAX_CONFIG_BYTES} bytes: not a TOML file")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(
-            f"config file {path} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
+            f"{what} {path} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
             f"{exc.start}): TOML files are UTF-8"
         ) from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config file {path} is not valid TOML: {exc}") from None
+        raise ConfigError(f"{what} {path} is not valid TOML: {exc}") from None
     except RecursionError:
-        raise ConfigError(f"config file {path} nests arrays or tables too deeply") from None
+        raise ConfigError(f"{what} {path} nests arrays or tables too deeply") from None
     except ValueError as exc:  # an integer of more digits than Python converts (4300)
-        raise ConfigError(f"config file {path} is not a usable TOML file: {exc}") from None
+        raise ConfigError(f"{what} {path} is not a usable TOML file: {exc}") from None
 
 
 def split_config(data: dict[str, Any]) -> ConfigFile:

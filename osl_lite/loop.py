@@ -12,6 +12,9 @@ overrun is a controller step longer than the period.
 
 A backend is anything with `read() -> SensorFrame`, `send(Command)`, `stop()` and an
 `outcome` (None while the search goes on, else a word such as "found" or "timeout").
+A backend may also have `declare()`: called, before the step's command is sent, on every
+step where the controller declares the source (its `at_source` flag), so that a robot
+whose site ends the search by the sensors' rule ends it there (osl_lite/site.py).
 """
 
 from __future__ import annotations
@@ -81,12 +84,15 @@ def run_loop(
     period_ns = int(period_s * 1e9)
     report = LoopReport(outcome="running", time_s=0.0, steps=0, overruns=0)
     next_tick_ns = time.perf_counter_ns()
+    declare = getattr(backend, "declare", None)  # optional: see the module docstring
     try:
         while backend.outcome is None and (max_steps is None or report.steps < max_steps):
             frame = backend.read()
             start_ns = time.perf_counter_ns()
             decision = controller.step(frame)
             step_ns = time.perf_counter_ns() - start_ns
+            if declare is not None and decision.flags.at_source:
+                declare()
             backend.send(decision.command)
             late = realtime and time.perf_counter_ns() > next_tick_ns + period_ns
             if step_ns > period_ns or late:

@@ -4,6 +4,7 @@ the reason logged, the step log flushed."""
 import contextlib
 import dataclasses
 import json
+import math
 import os
 import re
 import signal
@@ -27,6 +28,7 @@ from emulator_harness import (
     wait_sim_s,
 )
 
+from osl_lite.geometry import Polygon
 from osl_lite.hw.params import RobotIoParams, SafetyParams
 from osl_lite.hw.robot_run import StartError
 from osl_lite.hw.safety import OutsideArena, SignalGuard, StopRequested, check_pose_in_arena
@@ -306,7 +308,7 @@ def test_a_pose_outside_the_arena_stops_the_motors(tmp_path):
         )
         assert motors_stopped(emulator)
     assert (summary.outcome, summary.exit_code, summary.motors_stopped) == ("fault", 1, True)
-    assert "is outside the arena x -4.4..3.8" in summary.reason
+    assert "is outside the arena by 0.1" in summary.reason and "x -4.4..3.8" in summary.reason
     x_m = summary.final_pose[0]
     assert 3.9 <= x_m < 3.95  # stopped on the first step past wall + margin (0.02 m/step)
     assert len(log_rows(tmp_path / "run" / "latest" / "steps.csv")) == summary.steps
@@ -386,16 +388,33 @@ def test_malformed_frames_are_counted_and_skipped_never_fatal(tmp_path):
 
 
 def test_check_pose_in_arena_allows_the_margin_only():
-    arena = SearchTask.from_scenario(SCENARIO).walls
-    check_pose_in_arena(Pose(arena.x_max_m + 0.29, arena.y_min_m - 0.29, 0.0), arena, 0.3)
+    walls = SearchTask.from_scenario(SCENARIO).walls
+    x_min, x_max, y_min, y_max = walls.bounds_m
+    check_pose_in_arena(Pose(x_max + 0.29, 0.0, 0.0), walls, 0.3)
+    check_pose_in_arena(Pose(x_max + 0.2, y_min - 0.2, 0.0), walls, 0.3)  # 0.28 m off the corner
     for pose in (
-        Pose(arena.x_max_m + 0.31, 0.0, 0.0),
-        Pose(0.0, arena.y_min_m - 0.31, 0.0),
-        Pose(arena.x_min_m - 0.31, 0.0, 0.0),
-        Pose(0.0, arena.y_max_m + 0.31, 0.0),
+        Pose(x_max + 0.31, 0.0, 0.0),
+        Pose(0.0, y_min - 0.31, 0.0),
+        Pose(x_min - 0.31, 0.0, 0.0),
+        Pose(0.0, y_max + 0.31, 0.0),
+        Pose(x_max + 0.22, y_min - 0.22, 0.0),  # 0.31 m off the corner: the distance counts
     ):
         with pytest.raises(OutsideArena, match="outside the arena"):
-            check_pose_in_arena(pose, arena, 0.3)
+            check_pose_in_arena(pose, walls, 0.3)
+
+
+def test_check_pose_in_arena_follows_a_tilted_wall():
+    """A 30 deg tilted square: a pose inside its bounding box but 0.5 m past a wall stops."""
+    c, s = math.cos(math.radians(30)), math.sin(math.radians(30))
+    square = [(-2.0, -2.0), (2.0, -2.0), (2.0, 2.0), (-2.0, 2.0)]
+    walls = Polygon(tuple((c * x - s * y, s * x + c * y) for x, y in square))
+    check_pose_in_arena(Pose(0.0, 0.0, 0.0), walls, 0.3)
+    outward = (c * 2.5 - s * 0.0, s * 2.5 + c * 0.0)  # 0.5 m beyond the east wall's middle
+    x_min, x_max, y_min, y_max = walls.bounds_m
+    assert x_min < outward[0] < x_max and y_min < outward[1] < y_max
+    with pytest.raises(OutsideArena, match="by 0.50 m"):
+        check_pose_in_arena(Pose(*outward, 0.0), walls, 0.3)
+    check_pose_in_arena(Pose(c * 2.2, s * 2.2, 0.0), walls, 0.3)  # 0.2 m past: the margin
 
 
 @pytest.fixture(autouse=True)

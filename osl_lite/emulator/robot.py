@@ -32,6 +32,12 @@ The simulator is set up to never end an episode: the success radius is 0, collis
 only block the move, the time limit is far away. Whether the robot reached the source
 (within the scenario's own success radius) is recorded in `reached_source_s`.
 
+For commissioning (`osl-lite commission`): `clean_air=True` closes the source (no puff
+is released, as a lab shuts its source to commission the MQ-3), and `mq3_warming_adc`
+adds a warming MOX sensor's creep to every reading: that offset [ADC counts] at power-up
+(the emulator's start), decaying with `mq3_warming_tau_s` (a warming sensor's reading
+settles over minutes; the drift is offset / tau at first).
+
 For tests: `pause_sensors` stops the sample stream, `corrupt_every = N` sends every Nth
 sample frame with one bit flipped and a few garbage bytes before it, and
 `latencies_s` holds, for each sample, the time until the next velocity write arrived;
@@ -68,6 +74,7 @@ HELLO_PERIOD_S = 1.0  # [s] as the sketch
 SKETCH_VERSION = 0xE0  # the emulator's "sketch version" in its Hello
 GARBAGE = b"\x13\x37\x00\xff"  # what a corrupted stretch of line looks like here
 BATTERY_V = 12.0  # [V]
+MQ3_WARMING_TAU_S = 300.0  # [G] a MOX heater settles over minutes
 _INT32 = 1 << 32
 
 
@@ -103,8 +110,19 @@ class RobotEmulator:
         windsonic: bool = False,
         board_wind: bool = True,
         corrupt_windsonic_every: int = 0,
+        clean_air: bool = False,
+        mq3_warming_adc: float = 0.0,
+        mq3_warming_tau_s: float = MQ3_WARMING_TAU_S,
+        idle_tick_wall_s: float = IDLE_TICK_WALL_S,
     ) -> None:
+        if clean_air:
+            scenario = dataclasses.replace(
+                scenario, plume=dataclasses.replace(scenario.plume, release_rate_hz=0.0)
+            )
         self.scenario = scenario
+        self.mq3_warming_adc = mq3_warming_adc
+        self.mq3_warming_tau_s = mq3_warming_tau_s
+        self.idle_tick_wall_s = idle_tick_wall_s  # lockstep: a silent host's next tick
         self.env = OslEnv(emulated_scenario(scenario, start_pose))
         self.seed = seed
         self.start_index = 0 if start_pose is not None else start_index
@@ -220,9 +238,10 @@ class RobotEmulator:
         self._send_hello(clock())
         last_tick_wall_s = time.monotonic()
         while not stop.is_set():
-            wait_s = max(0.0, IDLE_TICK_WALL_S - (time.monotonic() - last_tick_wall_s))
+            idle_s = self.idle_tick_wall_s
+            wait_s = max(0.0, idle_s - (time.monotonic() - last_tick_wall_s))
             self._serve_ports(0.0 if self._answered else wait_s)
-            if self._answered or time.monotonic() - last_tick_wall_s >= IDLE_TICK_WALL_S:
+            if self._answered or time.monotonic() - last_tick_wall_s >= idle_s:
                 self._answered = False
                 clock.advance(self.period_s)
                 self._tick(clock())
@@ -346,11 +365,15 @@ class RobotEmulator:
             speed_cmps, direction = 0, proto.WIND_FROM_BLANK
         else:
             speed_cmps, direction = self._wind
-        if frame.mq3_adc in (0, 1023):
+        mq3_adc = int(frame.mq3_adc)
+        if self.mq3_warming_adc:  # a sensor still warming: its reading creeps down
+            creep = self.mq3_warming_adc * math.exp(-(now_s - self._t0_s) / self.mq3_warming_tau_s)
+            mq3_adc = min(1023, max(0, round(mq3_adc + creep)))
+        if mq3_adc in (0, 1023):
             status_bits |= proto.STATUS_MQ3_RAIL
         sample = proto.Sample(
             board_time_ms=self._board_ms(now_s),
-            mq3_adc=int(frame.mq3_adc),
+            mq3_adc=mq3_adc,
             wind_speed_cmps=speed_cmps,
             wind_from_deg=direction,
             wind_seq=self._wind_seq,

@@ -91,11 +91,33 @@ class RunRecordParams(Params):
 
 
 @dataclass(frozen=True)
+class CommissioningParams(Params):
+    """How `osl-lite commission` judges the MQ-3's window (osl_lite/hw/commission.py), and
+    how long `osl-lite run` trusts the baseline it wrote."""
+
+    # A warm sensor wanders: the simulator's MQ-3 (2 counts per sqrt(min), sim/sensors.py)
+    # gives a least-squares slope of about 2 counts/min over a 60 s window; one still
+    # warming creeps by tens of counts a minute. The slope must also stand out of the
+    # window's noise (min_drift_t times its standard error) to count.
+    max_drift_adc_per_min: float = param(
+        6.0, "ADC counts/min", 0.01, 100.0, "[G] 3x a warm MQ-3's wander over 60 s"
+    )
+    min_drift_t: float = param(3.0, "", 0.0, 100.0, "[G] slope / its standard error")
+    min_sample_fraction: float = param(
+        0.8, "", 0.1, 1.0, "[G] of the window's 10 Hz samples, else the board is faulty"
+    )
+    max_age_h: float = param(
+        24.0, "h", 0.01, 8760.0, "[G] an MOX baseline follows the day's humidity and heat"
+    )
+
+
+@dataclass(frozen=True)
 class RobotIoParams:
     """The [robot] section of a config file: [robot.opencr], [robot.safety],
-    [robot.windsonic] and [robot.records]."""
+    [robot.windsonic], [robot.records] and [robot.commissioning]."""
 
     opencr: OpenCrParams = field(default_factory=OpenCrParams)
     safety: SafetyParams = field(default_factory=SafetyParams)
     windsonic: WindSonicPortParams = field(default_factory=WindSonicPortParams)
     records: RunRecordParams = field(default_factory=RunRecordParams)
+    commissioning: CommissioningParams = field(default_factory=CommissioningParams)

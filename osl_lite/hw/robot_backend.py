@@ -34,7 +34,9 @@ used, its MQ-3 still is. At start it must deliver a good line within
 windsonic_start_timeout_s, before torque is enabled.
 
 The search ends "found" when the pose estimate is within the success radius of the
-declared source (as the simulator scores a run) and "timeout" at the time limit.
+known source (as the simulator scores a run) or, with no known source (a site whose
+search ends by the sensors' rule), when the controller declares it (run_loop calls
+`declare()`), and "timeout" at the time limit.
 `stop()` writes velocity zero and torque off, each tried even if the other fails; it
 can be called any number of times and never raises.
 """
@@ -121,6 +123,7 @@ class RobotBackend:
         self.vision = vision
         self.clock = clock
         self.outcome: str | None = None
+        self.declared = False  # the controller declared the source (run_loop calls declare())
         self.state: opencr.OpenCrState | None = None
         self._frame: SensorFrame | None = None
         self._t0_s = 0.0
@@ -203,6 +206,11 @@ class RobotBackend:
             self._fresh = False  # the next read() waits for a new sample; a stop never waits
             self._beat()
 
+    def declare(self) -> None:
+        """The controller declared the source: with no known source (the site's sensors
+        rule) the search ends "found" on this step."""
+        self.declared = True
+
     def stop(self) -> bool:
         """Velocity zero, then torque off; True when both were acknowledged. Never raises."""
         self.stops += 1
@@ -240,6 +248,8 @@ class RobotBackend:
 
     # ---------------------------------------------------------------- internals
     def _at_source(self, pose: Pose) -> bool:
+        if self.task.source_xy_m is None:  # the controller declares (the sensors' rule)
+            return self.declared
         sx, sy = self.task.source_xy_m
         return math.hypot(pose.x_m - sx, pose.y_m - sy) <= self.task.success_radius_m
 

@@ -25,7 +25,7 @@ import logging
 import signal
 from types import FrameType
 
-from osl_lite.hw.task import Walls
+from osl_lite.geometry import Polygon
 from osl_lite.types import Pose
 
 log = logging.getLogger("osl_lite.robot")
@@ -66,18 +66,19 @@ class StopRequested(SafetyStop):
     """SIGTERM or SIGINT: a clean stop that was asked for."""
 
 
-def check_pose_in_arena(pose: Pose, walls: Walls, margin_m: float) -> None:
-    """OutsideArena when the pose is more than margin_m outside the arena's walls."""
-    w = walls
-    if (
-        w.x_min_m - margin_m <= pose.x_m <= w.x_max_m + margin_m
-        and w.y_min_m - margin_m <= pose.y_m <= w.y_max_m + margin_m
-    ):
+def check_pose_in_arena(pose: Pose, walls: Polygon, margin_m: float) -> None:
+    """OutsideArena when the pose is outside the walls' polygon and more than margin_m
+    from it (the distance to the nearest wall, any orientation)."""
+    if walls.contains_point(pose.x_m, pose.y_m):
         return
+    distance_m = float(walls.boundary_distance_m(pose.x_m, pose.y_m))
+    if distance_m <= margin_m:
+        return
+    x_min, x_max, y_min, y_max = walls.bounds_m
     raise OutsideArena(
-        f"pose estimate ({pose.x_m:.2f}, {pose.y_m:.2f}) m is outside the arena "
-        f"x {w.x_min_m}..{w.x_max_m}, y {w.y_min_m}..{w.y_max_m} m "
-        f"by more than {margin_m} m"
+        f"pose estimate ({pose.x_m:.2f}, {pose.y_m:.2f}) m is outside the arena by "
+        f"{distance_m:.2f} m, more than arena_margin_m = {margin_m} m (walls of "
+        f"{len(walls.vertices_m)} vertices within x {x_min:g}..{x_max:g}, y {y_min:g}..{y_max:g} m)"
     )
 
 

@@ -8,7 +8,10 @@ False is "nothing happening": no source near, no obstacle, no plume seen, no odo
 
 | fact (Percept) | True when                                                          |
 |----------------|--------------------------------------------------------------------|
-| at_source      | declare.source is set and |pose - source| <= declare.radius_m      |
+| at_source      | declare.source is set and |pose - source| <= declare.radius_m;     |
+|                | with declare.rule "sensors" instead: for declare.hold_s without a  |
+|                | break, mq3 >= clean_air_adc + odour_margin_adc and a plume box     |
+|                | (within vision_hold_s) at least box_width_fraction of the image    |
 | obstacle_near  | any of the five beams of the latest scan < obstacle.threshold_m    |
 |                | (front read over ±front_halfwidth_deg, the others ±beam_halfwidth) |
 | obstacle_close | the front < obstacle.threshold_m, or the diagonals or sides closer |
@@ -62,6 +65,7 @@ import math
 from dataclasses import dataclass
 
 from osl_lite.config import ControllerConfig
+from osl_lite.params import ConfigError
 from osl_lite.perception.bout import BoutDetector, slope_noise_cps
 from osl_lite.perception.ground_wind import GroundWind
 from osl_lite.perception.lidar import NO_RETURNS, BeamReader, Beams
@@ -225,6 +229,16 @@ class Perception:
             else (declare.source_x_m, declare.source_y_m)
         )
         self._radius_sq_m2 = declare.radius_m * declare.radius_m
+        self._sensor_rule = declare.rule == "sensors"
+        if self._sensor_rule:
+            if config.threshold.clean_air_adc is None:
+                raise ConfigError(
+                    "controller.declare.rule = 'sensors' needs controller.threshold."
+                    "clean_air_adc: the MQ-3's commissioned clean-air baseline"
+                )
+            self._declare_adc = config.threshold.clean_air_adc + declare.odour_margin_adc
+        self._box_fraction = declare.box_width_fraction
+        self._hold_s = declare.hold_s
         self._expert = ExpertSenses(config) if expert_senses else None
         self.reset()
 
@@ -239,8 +253,25 @@ class Perception:
         self._box: PlumeBox | None = None
         self._box_t_s = -math.inf
         self._last_hit_t_s = -math.inf
+        self._declaring_since_s: float | None = None  # the sensors rule's both-true start
         if self._expert is not None:
             self._expert.reset()
+
+    def _sensors_declare(self, t_s: float, mq3_adc: float) -> bool:
+        """declare.rule "sensors": strong odour and a wide, fresh plume box, both for
+        hold_s without a break (module docstring)."""
+        box = self._box
+        wide = (
+            box is not None
+            and t_s - self._box_t_s <= self._vision_hold_s
+            and box.width_px >= self._box_fraction * box.image_width_px
+        )
+        if not (wide and mq3_adc >= self._declare_adc):
+            self._declaring_since_s = None
+            return False
+        if self._declaring_since_s is None:
+            self._declaring_since_s = t_s
+        return t_s - self._declaring_since_s >= self._hold_s
 
     def update(self, frame: SensorFrame) -> Percept:
         t_s = frame.t_s
@@ -286,6 +317,8 @@ class Perception:
             dy_m = pose.y_m - self._source_xy_m[1]
             # |p - s|^2 <= r^2
             at_source = dx_m * dx_m + dy_m * dy_m <= self._radius_sq_m2
+        elif self._sensor_rule:
+            at_source = self._sensors_declare(t_s, frame.mq3_adc)
         path_blocked = odour_bout = path_turn_left = False
         odour_slope_cps = 0.0
         air_velocity_xy_mps: tuple[float, float] | None = None
