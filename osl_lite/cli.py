@@ -24,6 +24,7 @@ EXIT_USAGE = 2
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
 SHIPPED_DETECTOR = "plume_detector.onnx"  # detector.SHIPPED_MODEL, named in the help
+DEFAULT_ROBOT_SCENARIO = "fusion-turbulent-v1"  # emulate / run without --site
 
 DESCRIPTION = """\
 Odour source localization for a Turtlebot3 (vision and olfaction fusion, and the
@@ -223,6 +224,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = _command(sub, "sim", "one simulated search: its step log and trajectory picture")
     _add_common(p)
+    p.add_argument(
+        "--site",
+        type=Path,
+        metavar="FILE",
+        help="instead of --scenario, a site file's arena (osl_lite/sim/site_scenario.py)",
+    )
+    p.add_argument(
+        "--source",
+        metavar="X,Y",
+        help="with --site: the simulated source [m] (needed when the site's search ends by "
+        "the sensors' rule; default the known source)",
+    )
     _add_sim_camera(p)
     p.add_argument("--start", type=_bounded_int(0), default=0, help="index of the start pose")
     p.add_argument("--out", type=Path, default=Path("runs/sim"), help="folder for the log")
@@ -314,44 +327,29 @@ def build_parser() -> argparse.ArgumentParser:
         help="also the rendered camera view as an MJPEG stream on a loopback HTTP port "
         "(printed as `camera: URL`; `osl-lite run --camera URL` reads it)",
     )
+    p.add_argument(
+        "--clean-air",
+        action="store_true",
+        help="the source closed, as for commissioning: no odour is released",
+    )
+    p.add_argument(
+        "--mq3-warming",
+        type=_adc_counts,
+        default=0.0,
+        metavar="ADC",
+        help="a warming MQ-3: its readings this many counts high at start, settling with a "
+        "5-minute time constant (`osl-lite commission` refuses its baseline)",
+    )
 
     p = _command(sub, "run", "one search on the robot over serial")
     _add_robot_common(p)
-    p.add_argument("--opencr", required=True, help="OpenCR serial port, e.g. /dev/ttyACM0")
-    p.add_argument("--sensors", required=True, help="sensor-board serial port, e.g. /dev/ttyUSB0")
+    _add_devices(p)
     p.add_argument(
-        "--laser",
-        metavar="PATH",
-        help="LDS-02 laser serial port, e.g. /dev/ttyUSB1 (default: no laser)",
-    )
-    p.add_argument(
-        "--windsonic",
-        metavar="PATH",
-        help="WindSonic wired to the Pi, e.g. /dev/ttyUSB2; its wind replaces the "
-        "board's (default: the board's; port settings in [robot.windsonic])",
-    )
-    p.add_argument(
-        "--camera",
-        default="none",
-        metavar="SOURCE",
-        help="'none' (no vision), a camera index (0), a video file, a stream URL "
-        "(http://..., rtsp://...) or 'picamera2' (the Pi camera stack)",
-    )
-    p.add_argument(
-        "--detector",
-        type=Path,
-        metavar="MODEL",
-        help=f"YOLO export in ONNX for --camera (default: models_onnx/{SHIPPED_DETECTOR})",
-    )
-    p.add_argument(
-        "--detector-layout",
-        default="auto",
-        help="its output layout: auto, yolov5, yolov7-grid, yolov7-end2end, yolov8, yolov8-nms",
-    )
-    p.add_argument(
-        "--detector-resize",
-        default="letterbox",
-        help="letterbox (grey 114, the exporters' default) or stretch (Roboflow 'Stretch to')",
+        "--baseline-adc",
+        type=_adc_counts,
+        metavar="N",
+        help="the MQ-3's clean-air reading [ADC counts] instead of the site's commissioned "
+        "one (said in the log)",
     )
     p.add_argument("--method", default="fusion", help="method (see `osl-lite methods`)")
     p.add_argument(
@@ -406,6 +404,36 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_trials_options(p, required=False)
 
+    p = _command(
+        sub, "commission", "check the robot's devices; the MQ-3's clean-air baseline into the site"
+    )
+    _add_devices(p)
+    p.add_argument("--site", type=Path, required=True, metavar="FILE", help="the site file")
+    p.add_argument(
+        "--seconds",
+        type=float,
+        default=60.0,
+        help="the window the MQ-3 and the anemometer are read over, robot still and the air "
+        "clean (5..3600, default 60)",
+    )
+    p.add_argument("--config", type=Path, help="TOML file with [robot.*]")
+
+    p = _command(sub, "site", "write a simulated arena's site file, or check one and draw it")
+    p.add_argument("--from-scenario", metavar="ID", help="the site of this scenario")
+    p.add_argument("--start", type=_bounded_int(0), default=0, help="its start pose's index")
+    p.add_argument("--out", type=Path, metavar="FILE", help="with --from-scenario: write here")
+    check = p.add_subparsers(dest="site_action", parser_class=_Parser, metavar="check")
+    c = check.add_parser("check", help="check a site file (exit 2, one line, if it is wrong)")
+    c.add_argument("file", type=Path, metavar="FILE", help="the site file")
+    c.add_argument("--png", type=Path, metavar="PATH", help="draw it here (needs matplotlib)")
+    c.add_argument(
+        "--commissioned",
+        action="store_true",
+        help="also require a commissioned baseline younger than [robot.commissioning] "
+        "max_age_h (the service's ExecStartPre)",
+    )
+    c.add_argument("--config", type=Path, help="TOML file with [robot.*]")
+
     p = _command(sub, "stop-motors", "velocity zero and torque off (the service's stop hook)")
     p.add_argument("--opencr", required=True, help="OpenCR serial port, e.g. /dev/ttyACM0")
     p.add_argument("--config", type=Path, help="TOML file with [robot.opencr]")
@@ -414,9 +442,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _add_robot_common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
+        "--site",
+        type=Path,
+        metavar="FILE",
+        help="the site file: walls, obstacles, start pose, how the search ends, the "
+        "commissioned baseline (docs/configuration.md)",
+    )
+    p.add_argument(
         "--scenario",
-        default="fusion-turbulent-v1",
-        help="scenario id: the arena, the declared source, the start poses",
+        help=f"instead of --site, a simulated arena's site (default {DEFAULT_ROBOT_SCENARIO} "
+        "without --site): the emulator's shortcut",
     )
     p.add_argument("--start", type=_bounded_int(0), default=0, help="index of the start pose")
     p.add_argument(
@@ -427,6 +462,57 @@ def _add_robot_common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--config", type=Path, help="TOML file with [controller.*] / [scenario.*] / [robot.*]"
     )
+
+
+def _add_devices(p: argparse.ArgumentParser) -> None:
+    """The robot's ports and camera, as `run` and `commission` take them."""
+    p.add_argument("--opencr", required=True, help="OpenCR serial port, e.g. /dev/ttyACM0")
+    p.add_argument("--sensors", required=True, help="sensor-board serial port, e.g. /dev/ttyUSB0")
+    p.add_argument(
+        "--laser",
+        metavar="PATH",
+        help="LDS-02 laser serial port, e.g. /dev/ttyUSB1 (default: no laser)",
+    )
+    p.add_argument(
+        "--windsonic",
+        metavar="PATH",
+        help="WindSonic wired to the Pi, e.g. /dev/ttyUSB2; its wind replaces the "
+        "board's (default: the board's; port settings in [robot.windsonic])",
+    )
+    p.add_argument(
+        "--camera",
+        default="none",
+        metavar="SOURCE",
+        help="'none' (no vision), a camera index (0), a video file, a stream URL "
+        "(http://..., rtsp://...) or 'picamera2' (the Pi camera stack)",
+    )
+    p.add_argument(
+        "--detector",
+        type=Path,
+        metavar="MODEL",
+        help=f"YOLO export in ONNX for --camera (default: models_onnx/{SHIPPED_DETECTOR})",
+    )
+    p.add_argument(
+        "--detector-layout",
+        default="auto",
+        help="its output layout: auto, yolov5, yolov7-grid, yolov7-end2end, yolov8, yolov8-nms",
+    )
+    p.add_argument(
+        "--detector-resize",
+        default="letterbox",
+        help="letterbox (grey 114, the exporters' default) or stretch (Roboflow 'Stretch to')",
+    )
+
+
+def _adc_counts(text: str) -> float:
+    """An argparse type: a 10-bit ADC reading, 0..1023."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.0 <= value <= 1023.0:
+        raise argparse.ArgumentTypeError(f"expected ADC counts in 0..1023, got {text!r}")
+    return value
 
 
 def _read_config(path: Path | None):
@@ -516,10 +602,16 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
     config_file = _read_config(args.config)
     _check_method(args.method)
-    scenario = _scenario(args.scenario, _camera_overrides(args, config_file.scenario))
+    overrides = _camera_overrides(args, config_file.scenario)
+    if args.site is not None:
+        scenario, config = _site_scenario(args, overrides, config_file.controller)
+    else:
+        if args.source is not None:
+            raise UsageError("--source goes with --site")
+        scenario = _scenario(args.scenario, overrides)
+        config = controller_config_for(scenario, config_file.controller)
     _check_rendered(scenario)
     _check_start(args.start, scenario)
-    config = controller_config_for(scenario, config_file.controller)
     check_writable_dir(args.out, "--out")
     args.out.mkdir(parents=True, exist_ok=True)
     log_path = args.out / "steps.csv"
@@ -549,6 +641,33 @@ def cmd_sim(args: argparse.Namespace) -> int:
         )
         print(f"trajectory: {picture}")
     return 0
+
+
+def _site_scenario(args: argparse.Namespace, overrides: dict[str, Any], controller_part):
+    """`sim --site`: the site's scenario (osl_lite/sim/site_scenario.py) and its controller,
+    given the simulated MQ-3's clean-air reading as its baseline."""
+    from osl_lite.params import override
+    from osl_lite.sim.sensors import clean_air_adc_counts
+    from osl_lite.sim.site_scenario import scenario_from_site
+    from osl_lite.site import KnownSource, controller_config_for_site
+
+    site = _read_site(args.site)
+    source = None
+    if args.source is not None:
+        try:
+            source = tuple(float(v) for v in args.source.split(","))
+        except ValueError:
+            source = ()
+        if len(source) != 2 or not all(math.isfinite(v) for v in source):
+            raise UsageError(f"--source {args.source}: expected X,Y in m, e.g. 3.0,1.5")
+    elif not isinstance(site.end, KnownSource):
+        raise UsageError(
+            f"{args.site} ends by the sensors' rule and names no source: give the simulated "
+            "one with --source X,Y"
+        )
+    scenario = override(scenario_from_site(site, source), overrides, "scenario.")
+    baseline_adc = clean_air_adc_counts(scenario.sensors.mq3)
+    return scenario, controller_config_for_site(site, controller_part, baseline_adc)
 
 
 class _TrialCounter:
@@ -812,8 +931,16 @@ def cmd_emulate(args: argparse.Namespace) -> int:
     from osl_lite.emulator.robot import RobotEmulator
 
     _, scenario_part, _ = _robot_overrides(args.config)
-    scenario = _scenario(args.scenario, scenario_part)
-    start_pose = _robot_start(args, scenario)
+    if args.site is not None:
+        from osl_lite.params import override
+        from osl_lite.sim.site_scenario import scenario_from_site
+
+        site = _site_with_start(args, _read_site(args.site))
+        scenario = override(scenario_from_site(site), scenario_part, "scenario.")
+        start_pose = site.start_pose
+    else:
+        scenario = _scenario(args.scenario or DEFAULT_ROBOT_SCENARIO, scenario_part)
+        start_pose = _robot_start(args, scenario)
     if args.corrupt_every < 0:
         raise UsageError(f"--corrupt-every must be 0 or positive, got {args.corrupt_every}")
     emulator = RobotEmulator(
@@ -822,6 +949,8 @@ def cmd_emulate(args: argparse.Namespace) -> int:
         start_pose=start_pose,
         corrupt_every=args.corrupt_every,
         windsonic=args.windsonic,
+        clean_air=args.clean_air,
+        mq3_warming_adc=args.mq3_warming,
     )
     stop = threading.Event()
 
@@ -868,26 +997,25 @@ def cmd_emulate(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from osl_lite.hw.robot_run import StartError, run_robot, summary_line
-    from osl_lite.hw.task import SearchTask
     from osl_lite.hw.transport import PortError
     from osl_lite.outputs import OutputError
-    from osl_lite.trials import controller_config_for
+    from osl_lite.site import controller_config_for_site
 
     _setup_robot_logging()
     controller_part, scenario_part, io_params = _robot_overrides(args.config)
     _check_method(args.method)
-    scenario = _scenario(args.scenario, scenario_part)
-    start_pose = _robot_start(args, scenario)
+    site, where = _robot_site(args, scenario_part)
+    baseline_adc = _baseline_adc(args.baseline_adc, site, where, io_params)
     camera = _camera(args)
-    config = controller_config_for(scenario, controller_part)
+    config = controller_config_for_site(site, controller_part, baseline_adc)
     try:
         summary = run_robot(
             args.opencr,
             args.sensors,
-            SearchTask.from_scenario(scenario),
+            site.search_task(),
             args.method,
             config,
-            start_pose,
+            site.start_pose,
             args.out,
             io_params,
             laser_url=args.laser,
@@ -902,6 +1030,188 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(summary_line(summary))
     print(f"step log: {summary.log_path}")
     return summary.exit_code
+
+
+def _read_site(path: Path):
+    from osl_lite.site import read_site
+
+    return read_site(path)  # a ConfigError: one line naming the key, exit status 2
+
+
+def _site_with_start(args: argparse.Namespace, site):
+    """The site with --start-pose as its start (checked against its walls); --start is a
+    scenario's index, not a site's."""
+    import dataclasses
+
+    from osl_lite.params import ConfigError
+    from osl_lite.site import check_geometry
+
+    if args.start != 0:
+        raise UsageError("--start picks a scenario's start pose: with --site give --start-pose")
+    if args.start_pose is None:
+        return site
+    try:
+        site = dataclasses.replace(site, start_pose=parse_pose(args.start_pose))
+        check_geometry(site)
+    except (ValueError, ConfigError) as exc:  # a ConfigError is a ValueError
+        raise UsageError(f"--start-pose: {exc}") from None
+    return site
+
+
+def _robot_site(args: argparse.Namespace, scenario_part: dict[str, Any]):
+    """(the site, how to name it): --site FILE, or --scenario ID's simulated arena, its
+    baseline the simulated MQ-3's clean-air reading (the emulator's shortcut)."""
+    if args.site is not None:
+        if args.scenario is not None:
+            raise UsageError("give --site FILE or --scenario ID, not both")
+        return _site_with_start(args, _read_site(args.site)), str(args.site)
+    from osl_lite.sim.site_scenario import emulator_site
+
+    scenario = _scenario(args.scenario or DEFAULT_ROBOT_SCENARIO, scenario_part)
+    site = emulator_site(scenario, _robot_start(args, scenario))
+    return site, f"the simulated site of {scenario.id}"
+
+
+def _baseline_adc(override_adc: float | None, site, where: str, io_params) -> float:
+    """The MQ-3's clean-air baseline the run starts from: --baseline-adc, else the site's
+    commissioned one, refused when missing or older than [robot.commissioning] max_age_h."""
+    import datetime as dt
+    import logging
+
+    log = logging.getLogger("osl_lite.robot")
+    if override_adc is not None:
+        log.warning(
+            "MQ-3 clean-air baseline %.1f ADC counts from --baseline-adc, not from %s",
+            override_adc,
+            where,
+        )
+        return override_adc
+    c = _fresh_commissioning(site, where, io_params, dt.datetime.now(dt.UTC))
+    log.info(
+        "MQ-3 clean-air baseline %.1f ADC counts (spread %.2f), commissioned %s (%s)",
+        c.clean_air_adc,
+        c.clean_air_spread_adc,
+        c.time_utc,
+        where,
+    )
+    return c.clean_air_adc
+
+
+def _fresh_commissioning(site, where: str, io_params, now):
+    """The site's [commissioned] table; UsageError when it has none or it is too old."""
+    c = site.commissioned
+    again = "commission the robot (osl-lite commission ... --site FILE) or give --baseline-adc N"
+    if c is None:
+        raise UsageError(f"{where} has no [commissioned] table: {again}")
+    age_h = c.age_s(now) / 3600.0
+    max_h = io_params.commissioning.max_age_h
+    if age_h > max_h:
+        raise UsageError(
+            f"{where}: the MQ-3 baseline was commissioned at {c.time_utc}, {age_h:.1f} h ago, "
+            f"more than [robot.commissioning] max_age_h = {max_h:g} h: {again}"
+        )
+    if age_h < -0.1:
+        raise UsageError(
+            f"{where}: commissioned at {c.time_utc}, after this machine's clock: is the clock "
+            f"set? ({again})"
+        )
+    return c
+
+
+def cmd_commission(args: argparse.Namespace) -> int:
+    from osl_lite.hw.commission import commission
+    from osl_lite.outputs import check_writable_file
+    from osl_lite.site import write_commissioned
+
+    _, _, io_params = _robot_overrides(args.config)
+    _read_site(args.site)  # a wrong site is refused before any port is opened
+    check_writable_file(args.site, "--site")
+    if not (math.isfinite(args.seconds) and 5.0 <= args.seconds <= 3600.0):
+        raise UsageError(f"--seconds {args.seconds:g}: expected seconds in 5..3600")
+    camera = _camera(args)
+    print(f"commissioning for {args.seconds:g} s: keep the robot still and the air clean")
+    report = commission(
+        args.opencr,
+        args.sensors,
+        args.seconds,
+        io_params,
+        laser_url=args.laser,
+        windsonic_url=args.windsonic,
+        camera=camera,
+    )
+    for line in report.lines():
+        print(line)
+    if not report.ok:
+        print(
+            f"osl-lite: error: commissioning failed: nothing written to {args.site}",
+            file=sys.stderr,
+        )
+        return 1
+    write_commissioned(args.site, report.commissioned())
+    print(f"wrote [commissioned] ({report.time_utc}) into {args.site}")
+    return 0
+
+
+def cmd_site(args: argparse.Namespace) -> int:
+    if args.site_action == "check":
+        if args.from_scenario is not None or args.out is not None:
+            raise UsageError("--from-scenario and --out write a site; `check` reads one")
+        return _site_check(args, args.file)
+    if args.from_scenario is None or args.out is None:
+        raise UsageError(
+            "give `osl-lite site --from-scenario ID --out FILE` or `osl-lite site check FILE`"
+        )
+    from osl_lite.outputs import check_writable_file, write_text_atomic
+    from osl_lite.sim.site_scenario import site_from_scenario
+    from osl_lite.site import site_toml
+
+    scenario = _scenario(args.from_scenario, {})
+    _check_start(args.start, scenario)
+    check_writable_file(args.out, "--out")
+    site = site_from_scenario(scenario, args.start)
+    header = f"the site of {scenario.id} (start {args.start}): {scenario.description}"
+    write_text_atomic(args.out, site_toml(site, header))
+    print(f"wrote {args.out}: the site of {scenario.id}, not commissioned")
+    return 0
+
+
+def _site_check(args: argparse.Namespace, path: Path) -> int:
+    import datetime as dt
+
+    from osl_lite.site import KnownSource
+
+    _, _, io_params = _robot_overrides(args.config)
+    site = _read_site(path)
+    x_min, x_max, y_min, y_max = site.walls.bounds_m
+    pose = site.start_pose
+    end = site.end
+    ending = (
+        f"found within {end.radius_m:g} m of ({end.source_xy_m[0]:g}, {end.source_xy_m[1]:g}) m"
+        if isinstance(end, KnownSource)
+        else f"declared by the sensors (odour +{end.odour_margin_adc:g} counts, box "
+        f">= {end.box_width_fraction:g} of the image, for {end.hold_s:g} s)"
+    )
+    print(
+        f"{path}: walls of {len(site.walls.vertices_m)} vertices within x {x_min:g}..{x_max:g}"
+        f", y {y_min:g}..{y_max:g} m, {len(site.obstacles)} obstacles; start ({pose.x_m:g}, "
+        f"{pose.y_m:g}, {pose.yaw_rad:g}); ends {ending} or at {site.time_limit_s:g} s"
+    )
+    if args.commissioned:
+        c = _fresh_commissioning(site, str(path), io_params, dt.datetime.now(dt.UTC))
+        print(f"commissioned at {c.time_utc}: clean air {c.clean_air_adc:g} ADC counts")
+    elif site.commissioned is None:
+        print("not commissioned: osl-lite commission ... --site FILE records the baseline")
+    if args.png is not None:
+        from osl_lite.outputs import check_writable_file
+
+        check_writable_file(args.png, "--png")
+        try:
+            from osl_lite.plot import plot_site
+        except ImportError:
+            print("picture skipped: matplotlib is not installed (pip install .[plot])")
+        else:
+            print(f"picture: {plot_site(site, args.png, title=str(path))}")
+    return 0
 
 
 def _camera(args: argparse.Namespace):
@@ -1014,6 +1324,8 @@ COMMANDS = {
     "plume-stats": cmd_plume_stats,
     "emulate": cmd_emulate,
     "run": cmd_run,
+    "commission": cmd_commission,
+    "site": cmd_site,
     "stop-motors": cmd_stop_motors,
     "demos": cmd_demos,
 }

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from osl_lite.robot_geometry import DISC_RADIUS_M
 from osl_lite.sim.arena import Arena
 from osl_lite.sim.plume_average import PlumeAverage, time_averaged_plume
 from osl_lite.sim.scenarios import Scenario
@@ -559,3 +560,48 @@ def _segments(names: list[str]) -> list[tuple[int, int, str]]:
             runs.append((start, min(i, len(names) - 1), names[start]))
             start = i
     return runs
+
+
+def site_figure(site: Any, title: str = "") -> Any:
+    """A site file (osl_lite/site.py) as its robot will meet it: the walls, the obstacles
+    filled grey, the start pose as a robot disc with its heading, the known source's
+    declaration circle (a sensors-rule site has none)."""
+    mpl = _matplotlib()
+    patches = mpl.patches
+    fig = mpl.figure.Figure(figsize=(8, 5), layout="constrained")
+    ax = fig.subplots()
+    ax.add_patch(
+        patches.Polygon(site.walls.vertices_m, closed=True, fill=False, lw=1.5, edgecolor=BLACK)
+    )
+    for obstacle in site.obstacles:
+        ax.add_patch(patches.Polygon(obstacle.vertices_m, closed=True, color=BOX_GREY, lw=0))
+    pose = site.start_pose
+    ax.add_patch(patches.Circle((pose.x_m, pose.y_m), DISC_RADIUS_M, fill=False, lw=1.2))
+    ax.annotate(
+        "start",
+        (pose.x_m + 0.4 * math.cos(pose.yaw_rad), pose.y_m + 0.4 * math.sin(pose.yaw_rad)),
+        xytext=(pose.x_m, pose.y_m),
+        arrowprops={"arrowstyle": "->"},
+        ha="center",
+        va="center",
+    )
+    end = site.end
+    if hasattr(end, "source_xy_m"):
+        sx, sy = end.source_xy_m
+        ax.plot([sx], [sy], marker="*", markersize=12, color=VERMILLION, ls="none")
+        ax.add_patch(
+            patches.Circle((sx, sy), end.radius_m, fill=False, ls="--", edgecolor=VERMILLION)
+        )
+    x_min, x_max, y_min, y_max = site.walls.bounds_m
+    ax.set_xlim(x_min - 0.3, x_max + 0.3)
+    ax.set_ylim(y_min - 0.3, y_max + 0.3)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(title)
+    return fig
+
+
+def plot_site(site: Any, out_path: str | Path, title: str = "") -> Path:
+    """Draw a site file and save it as a PNG; returns the PNG path."""
+    return save_png(site_figure(site, title), out_path)

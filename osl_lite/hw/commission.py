@@ -129,9 +129,7 @@ class CommissionReport:
         return out
 
 
-def mq3_statistics(
-    times_s: list[float], adc: list[float]
-) -> tuple[float, float, float, float]:
+def mq3_statistics(times_s: list[float], adc: list[float]) -> tuple[float, float, float, float]:
     """(mean, standard deviation, least-squares slope, the slope's standard error) of the
     readings; the slope and its error in counts/min. At least 3 readings."""
     n = len(adc)

@@ -24,7 +24,9 @@ import math
 
 from osl_lite.sim.arena import Arena
 from osl_lite.sim.scenarios import Scenario, get_scenario
-from osl_lite.site import KnownSource, Site
+from osl_lite.sim.sensors import clean_air_adc_counts
+from osl_lite.site import Commissioned, CommissionedDevices, KnownSource, Site
+from osl_lite.types import Pose
 
 BASE_SCENARIO = "fusion-laminar-v1"  # the plume, the fan's settings, the sensors
 FAN_GAP_M = 0.6  # [G] the fan's centre upwind of the source, as fusion's fan 1 (3.6 vs 3.0)
@@ -41,6 +43,23 @@ def site_from_scenario(scenario: Scenario, start_index: int = 0) -> Site:
         end=KnownSource(source_xy_m=scenario.source_xy_m, radius_m=scenario.success_radius_m),
         obstacles=arena.obstacle_polygons(),
         time_limit_s=scenario.time_limit_s,
+    )
+
+
+def emulator_site(scenario: Scenario, start_pose: Pose) -> Site:
+    """`run --scenario ID`'s site: the scenario's, from `start_pose`, commissioned now with
+    the simulated MQ-3's clean-air reading (what the emulated sensor reads in clean air)."""
+    import datetime as dt
+
+    site = dataclasses.replace(site_from_scenario(scenario), start_pose=start_pose)
+    simulated = "simulated (the emulator's shortcut, --scenario)"
+    return dataclasses.replace(
+        site,
+        commissioned=Commissioned(
+            time_utc=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
+            clean_air_adc=round(clean_air_adc_counts(scenario.sensors.mq3), 1),
+            devices=CommissionedDevices(opencr=simulated, sensor_board=simulated),
+        ),
     )
 
 
