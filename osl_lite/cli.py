@@ -1087,6 +1087,8 @@ def _baseline_adc(override_adc: float | None, site, where: str, io_params) -> fl
         )
         return override_adc
     c = _fresh_commissioning(site, where, io_params, dt.datetime.now(dt.UTC))
+    if site.commissioned.devices.opencr.startswith("simulated"):
+        return c.clean_air_adc  # the --scenario shortcut: as the emulator has always run
     log.info(
         "MQ-3 clean-air baseline %.1f ADC counts (spread %.2f), commissioned %s (%s)",
         c.clean_air_adc,

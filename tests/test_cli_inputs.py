@@ -6,7 +6,14 @@ from pathlib import Path
 
 import pytest
 
-from osl_lite.cli import COMMANDS, _robot_start, build_parser, main, parse_pose
+from osl_lite.cli import (
+    COMMANDS,
+    DEFAULT_ROBOT_SCENARIO,
+    _robot_start,
+    build_parser,
+    main,
+    parse_pose,
+)
 from osl_lite.sim.scenarios import get_scenario
 from osl_lite.types import Pose
 
@@ -131,7 +138,8 @@ def test_a_negative_start_pose_is_a_value_not_an_option(command):
     ports = ["--opencr", "/dev/null", "--sensors", "/dev/null"] if command == "run" else []
     args = build_parser().parse_args([command, *ports, "--start-pose", "-2.9,1.5,0"])
     assert args.start_pose == "-2.9,1.5,0"
-    assert _robot_start(args, get_scenario(args.scenario)) == Pose(-2.9, 1.5, 0.0)
+    scenario = get_scenario(args.scenario or DEFAULT_ROBOT_SCENARIO)  # no --site: the shortcut
+    assert _robot_start(args, scenario) == Pose(-2.9, 1.5, 0.0)
     args = build_parser().parse_args([command, *ports, "--start-pose", "-.5,-1e-1,-3"])
     assert parse_pose(args.start_pose) == Pose(-0.5, -0.1, -3.0)
 
