@@ -160,3 +160,102 @@ def test_a_new_arrow_is_caught(importer, code, rule):
     arrows = [(importer, path, target, line) for target, line in imports_in(code, importer)]
     (message,) = violations(arrows)
     assert rule in message and str(path.relative_to(ROOT)) in message
+
+
+# ---------------------------------------------------------------------------------------
+# What the robot's commands load: each command is run in a fresh interpreter, as far as
+# it goes without a robot (its ports do not exist), and `sys.modules` is read after it.
+# The rule is about module names, so a module that moves keeps its rule by its new name.
+ROBOT_COMMANDS_NEVER_LOAD: tuple[tuple[str, str], ...] = (
+    ("osl_lite.sim", "the simulator"),
+    ("osl_lite.trials", "the trial runner"),
+    ("osl_lite.experiments", "the papers' experiments"),
+    ("osl_lite.emulator", "the emulated robot"),
+    ("osl_lite.bench", "the benchmarks"),
+    ("osl_lite.sweep", "the sweeps"),
+    ("osl_lite.cluster", "Ray trials"),
+    ("osl_lite.gym", "the Gymnasium environment"),
+    ("osl_lite.plot", "pictures"),
+    # the policies' training code (branch `house` may move it into a training package:
+    # add its name here)
+    ("osl_lite.policy.demos", "demonstrations"),
+    ("osl_lite.policy.dagger", "DAgger"),
+    ("osl_lite.policy.augment", "augmentation"),
+    ("osl_lite.policy.train_arenas", "training arenas"),
+    ("osl_lite.policy.numpy_forward", "the bench's numpy networks"),
+    # and the optional extras, never installed on the robot
+    ("matplotlib", "the plot extra"),
+    ("ray", "the cluster extra"),
+    ("gymnasium", "the gym extra"),
+    ("torch", "the train extra"),
+)
+
+SITE = """\
+walls = [[-4.4, -1.0], [3.8, -1.0], [3.8, 2.3], [-4.4, 2.3]]
+obstacles = [[[-1.0, 0.1], [-0.5, 0.1], [-0.5, 0.95], [-1.0, 0.95]]]
+start_pose = [1.5, 1.5, 0.0]
+[end]
+rule = "known-source"
+source_xy_m = [3.0, 1.5]
+[commissioned]
+time_utc = "2999-01-01T00:00:00+00:00"
+clean_air_adc = 17.0
+"""
+
+# each command and the exit status it ends with here (no robot: its first port is missing)
+ROBOT_COMMANDS: tuple[tuple[str, tuple[str, ...], int], ...] = (
+    ("run", ("run", "--site", "{site}", "--opencr", "/nonexistent/tty", "--sensors", "x",
+             "--method", "fnn-moth", "--baseline-adc", "17", "--out", "{tmp}/runs"), 1),
+    ("commission", ("commission", "--site", "{site}", "--opencr", "/nonexistent/tty",
+                    "--sensors", "/nonexistent/board", "--seconds", "5"), 1),
+    ("stop-motors", ("stop-motors", "--opencr", "/nonexistent/tty"), 1),
+    ("site check", ("site", "check", "{site}"), 0),
+)  # fmt: skip
+
+PROBE = """\
+import json, sys
+from osl_lite.cli import main
+status = main(json.loads(sys.argv[1]))
+print(json.dumps({"status": status, "modules": sorted(sys.modules)}))
+"""
+
+
+def loaded_by(argv: list[str]) -> tuple[int, list[str]]:
+    import json
+    import subprocess
+    import sys
+
+    result = subprocess.run(
+        [sys.executable, "-c", PROBE, json.dumps(argv)], capture_output=True, text=True, timeout=60
+    )
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout.strip().splitlines()[-1])
+    return report["status"], report["modules"]
+
+
+@pytest.mark.parametrize("name, argv, status", ROBOT_COMMANDS, ids=[c[0] for c in ROBOT_COMMANDS])
+def test_a_robot_command_loads_only_the_robot(tmp_path, name, argv, status):
+    site = tmp_path / "site.toml"
+    site.write_text(SITE)
+    argv = [a.format(site=site, tmp=tmp_path) for a in argv]
+    got_status, modules = loaded_by(argv)
+    assert got_status == status
+    loaded = [
+        (module, what)
+        for module in modules
+        for package, what in ROBOT_COMMANDS_NEVER_LOAD
+        if within(module, package)
+    ]
+    assert loaded == [], f"osl-lite {name} loaded {loaded}"
+    assert "osl_lite.cli" in modules  # the probe probed
+    if name != "stop-motors":
+        assert "osl_lite.site" in modules  # the site was read
+    if name == "run":  # it got as far as the controller: the learned model is loaded
+        assert "osl_lite.policy.runtime" in modules and "onnxruntime" in modules
+
+
+def test_the_probe_sees_the_simulator_when_a_command_loads_it(tmp_path):
+    """The check is not vacuous: `run --scenario` (the emulator's shortcut) loads sim."""
+    argv = ["run", "--scenario", "fusion-turbulent-v1", "--opencr", "/nonexistent/tty"]
+    status, modules = loaded_by([*argv, "--sensors", "x", "--out", str(tmp_path / "runs")])
+    assert status == 1 and "osl_lite.sim.scenarios" in modules
