@@ -121,9 +121,13 @@ class Declare(Params):
     source_y_m: float | None = param(None, "m", -1e3, 1e3, "scenario")
     radius_m: float = param(0.9, "m", 0.0, 10.0, "[001] section 3.6")
     rule: str = param("known-source", "", None, None, "site [end] rule")
-    odour_margin_adc: float = param(150.0, "ADC counts", 1.0, 1023.0, "[G] the plume's core")
-    box_width_fraction: float = param(0.4, "", 0.05, 1.0, "[G] the plume fills the view")
-    hold_s: float = param(1.0, "s", 0.0, 60.0, "[G] 10 steps at 10 Hz")
+    odour_margin_adc: float = param(
+        100.0, "ADC counts", 1.0, 1023.0, "[G] 10 % of full scale; tests/test_site.py"
+    )
+    box_width_fraction: float = param(
+        0.4, "", 0.05, 1.0, "[G] the plume fills the view; tests/test_site.py"
+    )
+    hold_s: float = param(0.5, "s", 0.0, 60.0, "[G] 5 steps at 10 Hz; tests/test_site.py")
 
     def __post_init__(self) -> None:
         super().__post_init__()

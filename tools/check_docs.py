@@ -22,7 +22,8 @@ the results would write now. Besides, it checks:
   `--method` or experiment name is one that exists;
 - README.md shows the two set-up commands exactly, and .ci/run runs the test command's steps;
 - every ```toml block is a valid `--config` file (the CLI's own loaders), or, with a
-  [sweep] table, a valid sweep grid file, every cell checked (osl_lite/sweep/grid.py);
+  [sweep] table, a valid sweep grid file, every cell checked (osl_lite/sweep/grid.py), or,
+  with `walls`, a valid site file (osl_lite/site.py);
 - every backticked `controller.*`, `robot.*` or `scenario.*` key is one a --config file
   may set;
 - every "`a` and `b` columns" names columns of the step log (`osl_lite.steplog.COLUMNS`).
@@ -1154,6 +1155,11 @@ def _check_commands(
         parser = subcommands[name]
         options = {s for a in parser._actions for s in a.option_strings}
         tokens = rest.split()
+        for action in parser._actions:  # a nested action (`osl-lite site check`): its options
+            if isinstance(action, argparse._SubParsersAction) and tokens[:1]:
+                nested = action.choices.get(tokens[0])
+                if nested is not None:
+                    options |= {s for a in nested._actions for s in a.option_strings}
         for i, token in enumerate(tokens):
             option = re.match(r"\[?(--?[a-z][\w-]*)", token)
             if option and option.group(1) not in options:
@@ -1174,6 +1180,7 @@ def check_toml_blocks(problems: list[str]) -> None:
     from osl_lite.config import ConfigError, load_controller_config, split_sections
     from osl_lite.hw.params import RobotIoParams
     from osl_lite.params import override
+    from osl_lite.site import site_from_dict
     from osl_lite.sweep.grid import check_cells, parse_grid
     from osl_lite.trials import resolve_scenario
 
@@ -1190,6 +1197,10 @@ def check_toml_blocks(problems: list[str]) -> None:
                     data = tomllib.loads("\n".join(block))
                     if "sweep" in data:
                         check_cells(parse_grid(data))
+                        block = None
+                        continue
+                    if "walls" in data:  # a site file (osl_lite/site.py)
+                        site_from_dict(data)
                         block = None
                         continue
                     robot = data.pop("robot", {})
