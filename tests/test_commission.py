@@ -1,0 +1,208 @@
+"""Commissioning against the emulated robot (osl_lite/hw/commission.py): what each device
+says, the MQ-3's clean-air baseline and its refusal while the sensor warms, a missing
+device, and the table written into the site file that `run` then starts from.
+
+The in-process tests run the emulator on simulated time (a 60 s window in about 5 s);
+the command-line ones run `osl-lite emulate` in its own process, on the wall clock, with
+5 s windows."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from emulator_harness import ROOT, running_emulator
+
+from osl_lite.hw.commission import commission, mq3_statistics
+from osl_lite.sim.scenarios import get_scenario
+from osl_lite.sim.sensors import clean_air_adc_counts
+from osl_lite.site import read_site, write_commissioned
+from osl_lite.types import Pose
+
+OSL_LITE = [sys.executable, "-m", "osl_lite.cli"]
+STILL = Pose(-3.0, 0.0, 0.0)  # far downwind in the fusion arena; the source is closed anyway
+FAST = {"idle_tick_wall_s": 0.003, "start_pose": STILL}  # the host only listens: tick fast
+SITE = ROOT / "examples" / "site.toml"
+
+
+def test_mq3_statistics_are_the_least_squares_ones():
+    times = [0.0, 1.0, 2.0, 3.0]
+    mean, spread, slope, error = mq3_statistics(times, [10.0, 12.0, 14.0, 16.0])
+    assert (mean, slope, error) == (13.0, 120.0, 0.0)  # 2 counts/s = 120 counts/min, exact
+    assert math.isclose(spread, math.sqrt(20 / 3))
+
+
+def test_a_warm_robot_in_clean_air_is_commissioned(tmp_path):
+    with running_emulator(windsonic=True, clean_air=True, **FAST) as emulator:
+        report = commission(
+            *emulator.paths,
+            60.0,
+            laser_url=emulator.laser_path,
+            windsonic_url=emulator.windsonic_path,
+            clock=emulator.clock,
+        )
+        assert not emulator.torque_enabled() and emulator.velocity_writes == 0  # never moved
+    assert report.ok, report.lines()
+    found = {d.name: d.found for d in report.devices}
+    assert found["opencr"] == "Turtlebot3 OpenCR model 0x5000, firmware 5"
+    assert "protocol fingerprint 0x" in found["sensor_board"]
+    assert found["laser"] == "LDS-02 at 5.0 revolutions/s"  # the emulated 5 Hz
+    rate = float(found["windsonic"].split()[0])  # "3.99 good lines/s, status 00 (OK)"
+    assert 3.8 <= rate <= 4.1 and found["windsonic"].endswith("status 00 (OK)")  # its 4 Hz
+    m = report.mq3
+    assert 570 <= m.samples <= 601  # 10 Hz for 60 s
+    clean = clean_air_adc_counts(get_scenario("fusion-turbulent-v1").sensors.mq3)
+    assert abs(m.mean_adc - clean) < 3.0 and 1.0 < m.spread_adc < 4.0  # the model's 2 counts
+    assert abs(m.drift_adc_per_min) < 6.0
+    assert m.wind_samples >= 200 and 0.0 < m.wind_mean_mps < 0.5  # the room's drift, robot still
+    site = tmp_path / "site.toml"
+    site.write_text(SITE.read_text())
+    write_commissioned(site, report.commissioned())
+    table = read_site(site).commissioned
+    assert table.clean_air_adc == round(m.mean_adc, 2) and table.samples == m.samples
+    assert table.devices.laser == found["laser"] and table.devices.camera == "not connected"
+
+
+def test_a_warming_mq3_is_refused_with_the_reason():
+    with running_emulator(clean_air=True, mq3_warming_adc=150.0, **FAST) as emulator:
+        report = commission(*emulator.paths, 30.0, clock=emulator.clock)
+    assert not report.ok and all(d.ok for d in report.devices)
+    m = report.mq3
+    assert m.drift_adc_per_min < -20.0  # 150 counts settling over 5 minutes: -30 a minute
+    assert "the MQ-3 is still warming" in m.refused and "max_drift_adc_per_min = 6" in m.refused
+    assert any("baseline REFUSED" in line for line in report.lines())
+
+
+def test_odour_in_the_air_is_refused_too():
+    """The source open: near it the reading climbs and swings, no baseline."""
+    with running_emulator(idle_tick_wall_s=0.003, start_pose=Pose(1.5, 1.5, 0.0)) as emulator:
+        report = commission(*emulator.paths, 30.0, clock=emulator.clock)
+    assert not report.ok and report.mq3.refused
+
+
+def test_a_missing_or_silent_device_fails_and_says_which():
+    with running_emulator(windsonic=True, clean_air=True, **FAST) as emulator:
+        report = commission(
+            "/nonexistent/opencr",
+            emulator.paths[1],
+            10.0,
+            laser_url=emulator.windsonic_path,  # a port that sends no LD08 packet
+            windsonic_url="/nonexistent/windsonic",
+            clock=emulator.clock,
+        )
+    status = {d.name: (d.ok, d.found) for d in report.devices}
+    assert status["opencr"][0] is False and "/nonexistent/opencr" in status["opencr"][1]
+    assert status["windsonic"][0] is False and "cannot open" in status["windsonic"][1]
+    assert status["laser"][0] is False and "no LDS-02 revolution" in status["laser"][1]
+    assert status["sensor_board"][0] is True and report.mq3.samples >= 90  # still read
+    assert not report.ok
+    lines = report.lines()
+    assert lines[0].startswith("opencr: FAILED: cannot open serial port")
+
+
+def test_no_sensor_board_no_baseline():
+    with running_emulator(clean_air=True, **FAST) as emulator:
+        report = commission(emulator.paths[0], emulator.laser_path, 5.0, clock=emulator.clock)
+    (board,) = [d for d in report.devices if d.name == "sensor_board"]
+    assert not board.ok and "no hello from the sensor board" in board.found
+    assert report.mq3.refused == "no sensor board: the MQ-3 was not read"
+
+
+# ------------------------------------------------------------------ the command line
+def start_emulator(*options: str, cwd: Path = ROOT) -> tuple[subprocess.Popen, dict[str, str]]:
+    """`osl-lite emulate` in its own process; its printed device paths."""
+    emulator = subprocess.Popen(
+        [*OSL_LITE, "emulate", *options],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=cwd,
+    )
+    paths = {}
+    for line in emulator.stdout:
+        if line.startswith("emulating"):
+            break
+        name, _, path = line.partition(": ")
+        paths[name] = path.strip()
+    return emulator, paths
+
+
+def stop(emulator: subprocess.Popen) -> None:
+    os.kill(emulator.pid, signal.SIGINT)
+    emulator.communicate(timeout=15)
+
+
+@pytest.mark.realtime
+def test_the_command_refuses_a_warming_sensor_and_writes_nothing(tmp_path, capsys):
+    from osl_lite.cli import main
+
+    site = tmp_path / "site.toml"
+    site.write_text(SITE.read_text())
+    before = site.read_bytes()
+    with running_emulator(realtime=True, clean_air=True, mq3_warming_adc=400.0) as emulator:
+        opencr, sensors = emulator.paths
+        argv = ["commission", "--opencr", opencr, "--sensors", sensors, "--site", str(site)]
+        status = main([*argv, "--seconds", "5"])
+    out, err = capsys.readouterr()
+    assert status == 1, out + err
+    assert "opencr: ok: Turtlebot3 OpenCR" in out
+    assert "mq3: baseline REFUSED: the MQ-3 is still warming" in out
+    assert err.strip() == f"osl-lite: error: commissioning failed: nothing written to {site}"
+    assert site.read_bytes() == before
+
+
+def robot_md_commands() -> list[list[str]]:
+    """The commands of docs/robot.md's walk-through, in order (its ```sh block after
+    "From an empty site file to a run")."""
+    text = (ROOT / "docs" / "robot.md").read_text()
+    block = text.split("## From an empty site file to a run", 1)[1].split("```sh\n", 1)[1]
+    lines = block.split("```", 1)[0].splitlines()
+    return [line.split() for line in lines if line.startswith("osl-lite ")]
+
+
+@pytest.mark.realtime
+def test_docs_robot_md_takes_a_new_user_from_an_empty_site_to_a_run(tmp_path):
+    """docs/robot.md's commands, run as written in a fresh folder (the device paths and
+    the 60 s window replaced by the emulator's paths and 5 s): site, check, emulate with
+    the source closed, commission, check --commissioned, emulate with it open, run; the
+    run ends found."""
+    commands = robot_md_commands()
+    assert [c[1] for c in commands] == [
+        "site",
+        "site",
+        "emulate",
+        "commission",
+        "site",
+        "emulate",
+        "run",
+    ]
+    emulator = None
+    try:
+        for argv in commands:
+            argv = argv[1:]
+            if argv[0] == "emulate":  # the next emulator: the last one stopped first
+                if emulator is not None:
+                    stop(emulator)
+                emulator, paths = start_emulator(*argv[1:], cwd=tmp_path)
+                continue
+            for i, word in enumerate(argv):  # the paths the emulator printed
+                for name in ("opencr", "sensors", "laser"):
+                    if word == f"/dev/pts/{name.upper()}":
+                        argv[i] = paths[name]
+            if argv[0] == "commission":
+                argv[argv.index("--seconds") + 1] = "5"
+            result = subprocess.run(
+                [*OSL_LITE, *argv], capture_output=True, text=True, cwd=tmp_path, timeout=120
+            )
+            assert result.returncode == 0, (argv, result.stdout, result.stderr)
+    finally:
+        if emulator is not None:
+            stop(emulator)
+    assert result.stdout.startswith("found (search ended: found)")
+    assert read_site(tmp_path / "site.toml").commissioned is not None
+    assert Path(tmp_path / "runs" / "latest" / "run.json").is_file()
