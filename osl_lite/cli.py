@@ -328,6 +328,12 @@ def build_parser() -> argparse.ArgumentParser:
         "(printed as `camera: URL`; `osl-lite run --camera URL` reads it)",
     )
     p.add_argument(
+        "--source",
+        metavar="X,Y",
+        help="with --site: the simulated source [m] (needed when the site's search ends by "
+        "the sensors' rule; default the known source)",
+    )
+    p.add_argument(
         "--clean-air",
         action="store_true",
         help="the source closed, as for commissioning: no odour is released",
@@ -643,29 +649,36 @@ def cmd_sim(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sim_source(args: argparse.Namespace, site) -> tuple[float, float] | None:
+    """--source X,Y [m] for a site's simulated source; None: the site's known source."""
+    from osl_lite.site import KnownSource
+
+    if args.source is None:
+        if not isinstance(site.end, KnownSource):
+            raise UsageError(
+                f"{args.site} ends by the sensors' rule and names no source: give the "
+                "simulated one with --source X,Y"
+            )
+        return None
+    try:
+        source = tuple(float(v) for v in args.source.split(","))
+    except ValueError:
+        source = ()
+    if len(source) != 2 or not all(math.isfinite(v) for v in source):
+        raise UsageError(f"--source {args.source}: expected X,Y in m, e.g. 3.0,1.5")
+    return source
+
+
 def _site_scenario(args: argparse.Namespace, overrides: dict[str, Any], controller_part):
     """`sim --site`: the site's scenario (osl_lite/sim/site_scenario.py) and its controller,
     given the simulated MQ-3's clean-air reading as its baseline."""
     from osl_lite.params import override
     from osl_lite.sim.sensors import clean_air_adc_counts
     from osl_lite.sim.site_scenario import scenario_from_site
-    from osl_lite.site import KnownSource, controller_config_for_site
+    from osl_lite.site import controller_config_for_site
 
     site = _read_site(args.site)
-    source = None
-    if args.source is not None:
-        try:
-            source = tuple(float(v) for v in args.source.split(","))
-        except ValueError:
-            source = ()
-        if len(source) != 2 or not all(math.isfinite(v) for v in source):
-            raise UsageError(f"--source {args.source}: expected X,Y in m, e.g. 3.0,1.5")
-    elif not isinstance(site.end, KnownSource):
-        raise UsageError(
-            f"{args.site} ends by the sensors' rule and names no source: give the simulated "
-            "one with --source X,Y"
-        )
-    scenario = override(scenario_from_site(site, source), overrides, "scenario.")
+    scenario = override(scenario_from_site(site, _sim_source(args, site)), overrides, "scenario.")
     baseline_adc = clean_air_adc_counts(scenario.sensors.mq3)
     return scenario, controller_config_for_site(site, controller_part, baseline_adc)
 
@@ -936,9 +949,12 @@ def cmd_emulate(args: argparse.Namespace) -> int:
         from osl_lite.sim.site_scenario import scenario_from_site
 
         site = _site_with_start(args, _read_site(args.site))
-        scenario = override(scenario_from_site(site), scenario_part, "scenario.")
+        source = _sim_source(args, site)
+        scenario = override(scenario_from_site(site, source), scenario_part, "scenario.")
         start_pose = site.start_pose
     else:
+        if args.source is not None:
+            raise UsageError("--source goes with --site")
         scenario = _scenario(args.scenario or DEFAULT_ROBOT_SCENARIO, scenario_part)
         start_pose = _robot_start(args, scenario)
     if args.corrupt_every < 0:

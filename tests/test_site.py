@@ -230,3 +230,70 @@ def test_the_sensors_rule_declares_near_the_true_source_in_the_simulator():
             backend.send(decision.command)
     assert len(declared) >= 3
     assert max(declared) <= scenario.success_radius_m, declared
+
+
+@pytest.mark.parametrize(
+    "table, extra, status, fragment",
+    [
+        ("", [], 2, "has no [commissioned] table: commission the robot"),
+        (
+            '[commissioned]\ntime_utc = "2000-01-01T00:00:00+00:00"\nclean_air_adc = 17.0\n',
+            [],
+            2,
+            "more than [robot.commissioning] max_age_h = 24 h",
+        ),
+        (
+            '[commissioned]\ntime_utc = "2999-01-01T00:00:00+00:00"\nclean_air_adc = 17.0\n',
+            [],
+            2,
+            "after this machine's clock",
+        ),
+        ("", ["--baseline-adc", "21"], 1, "cannot open serial port"),  # past the baseline
+    ],
+)
+def test_run_refuses_a_missing_or_stale_baseline(
+    tmp_path, capsys, caplog, table, extra, status, fragment
+):
+    from osl_lite.cli import main
+
+    site = tmp_path / "site.toml"
+    site.write_text(GOOD + "\n" + table)
+    argv = ["run", "--site", str(site), "--opencr", str(tmp_path / "tty"), "--sensors", "x"]
+    assert main([*argv, "--out", str(tmp_path / "runs"), *extra]) == status
+    err = capsys.readouterr().err
+    assert fragment in err.strip().splitlines()[-1]
+    if extra:  # the override is said in the log
+        assert "MQ-3 clean-air baseline 21.0 ADC counts from --baseline-adc" in caplog.text
+
+
+def test_run_starts_from_the_commissioned_baseline(tmp_path, caplog, monkeypatch):
+    """The controller `run --site` builds has the site's baseline and end, not the
+    simulator's (the run stops at the missing port, after the controller is built)."""
+    import logging
+
+    import osl_lite.hw.robot_run as robot_run
+    from osl_lite.cli import main
+
+    caplog.set_level(logging.INFO, logger="osl_lite.robot")
+    built = {}
+
+    def fake_run_robot(opencr, sensors, task, method, config, start_pose, *args, **kwargs):
+        built.update(task=task, config=config, start_pose=start_pose)
+        raise robot_run.StartError("stopped here by the test")
+
+    monkeypatch.setattr(robot_run, "run_robot", fake_run_robot)
+    site = tmp_path / "site.toml"
+    now = "2026-12-21T10:00:00+00:00"
+    site.write_text(GOOD + f'\n[commissioned]\ntime_utc = "{now}"\nclean_air_adc = 23.4\n')
+    monkeypatch.setattr(
+        "osl_lite.site.Commissioned.age_s", lambda self, when: 3600.0
+    )  # an hour ago, whatever today is
+    argv = ["run", "--site", str(site), "--opencr", "x", "--sensors", "y", "--start-pose", "1,2,0"]
+    assert main(argv) == 1
+    assert "MQ-3 clean-air baseline 23.4 ADC counts (spread 0.00), commissioned" in caplog.text
+    config = built["config"]
+    assert config.threshold.clean_air_adc == 23.4
+    assert (config.declare.source_x_m, config.declare.source_y_m) == (3.5, 2.5)
+    assert (config.area.x_min_m, config.area.x_max_m) == (0.0, 4.0)
+    assert built["task"].walls.bounds_m == (0.0, 4.0, 0.0, 3.0)
+    assert (built["start_pose"].x_m, built["start_pose"].y_m) == (1.0, 2.0)
