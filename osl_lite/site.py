@@ -31,8 +31,10 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as dt
+import json
 import math
 import re
+import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,6 +42,7 @@ from typing import Any
 from osl_lite.config import ControllerConfig, Declare, SearchArea, read_toml
 from osl_lite.geometry import Polygon, polygon_from_value
 from osl_lite.hw.task import SearchTask
+from osl_lite.outputs import write_text_atomic
 from osl_lite.params import ConfigError, Params, key_text, override, param, show
 from osl_lite.robot_geometry import DISC_RADIUS_M
 from osl_lite.types import Pose
@@ -145,7 +148,7 @@ class Site:
         )
 
 
-# The limits of a site's plain numbers: (lo, hi, unit, why).
+# time_limit_s: its default, bounds and unit (a field, as the dataclasses' are)
 TIME_LIMIT = param(200.0, "s", 1.0, 1e5, "[001] 200 s per run")
 
 
@@ -387,12 +390,12 @@ def commissioned_toml(c: Commissioned) -> str:
 
 
 def _string(text: str) -> str:
-    import json
-
-    return json.dumps(text, ensure_ascii=False)
+    return json.dumps(text, ensure_ascii=False)  # a TOML basic string is a JSON string
 
 
-_TABLE_HEADER = re.compile(r"^\s*\[\[?\s*([A-Za-z0-9_.\"' -]+?)\s*\]\]?\s*(#.*)?$")
+# a table's header line, [name] or [[name]] (an array's row [1, 2] has a comma or digits
+# only, and is never taken for one: `write_commissioned` re-reads what it wrote anyway)
+_TABLE_HEADER = re.compile(r"^\[\[?\s*([A-Za-z_][A-Za-z0-9_.-]*)\s*\]\]?\s*(#.*)?$")
 
 
 def without_commissioned(text: str) -> str:
@@ -400,9 +403,9 @@ def without_commissioned(text: str) -> str:
     kept: list[str] = []
     inside = False
     for line in text.splitlines(keepends=True):
-        match = _TABLE_HEADER.match(line)
-        if match and re.fullmatch(r"[A-Za-z0-9_.\"' -]+", match.group(1)) and "," not in line:
-            name = match.group(1).strip().strip("\"'")
+        match = _TABLE_HEADER.match(line.strip())
+        if match:
+            name = match.group(1)
             inside = name == "commissioned" or name.startswith("commissioned.")
         if not inside:
             kept.append(line)
@@ -411,10 +414,6 @@ def without_commissioned(text: str) -> str:
 
 def write_commissioned(path: Path, commissioned: Commissioned) -> None:
     """Replace the site file's [commissioned] table; every other line stays as it was."""
-    import tomllib
-
-    from osl_lite.outputs import write_text_atomic
-
     original = path.read_text(encoding="utf-8")
     rest = without_commissioned(original).rstrip("\n")
     text = f"{rest}\n\n{commissioned_toml(commissioned)}"

@@ -297,3 +297,21 @@ def test_run_starts_from_the_commissioned_baseline(tmp_path, caplog, monkeypatch
     assert (config.area.x_min_m, config.area.x_max_m) == (0.0, 4.0)
     assert built["task"].walls.bounds_m == (0.0, 4.0, 0.0, 3.0)
     assert (built["start_pose"].x_m, built["start_pose"].y_m) == (1.0, 2.0)
+
+
+def test_sim_runs_on_a_site_file(tmp_path, capsys, monkeypatch):
+    """`sim --site`: the example's tilted room in the simulator (its polygon walls), and a
+    sensors-rule site needs its simulated source named. (No picture: its time-averaged
+    plume would take most of the test's time.)"""
+    from osl_lite.cli import main
+
+    monkeypatch.setitem(sys.modules, "osl_lite.plot", None)  # "import" raises ImportError
+    out = tmp_path / "sim"
+    assert main(["sim", "--site", str(ROOT / "examples" / "site.toml"), "--out", str(out)]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first.startswith("site fusion seed 0 start 0: ")
+    assert (out / "steps.csv").is_file()
+    sensors = tmp_path / "sensors.toml"
+    sensors.write_text(GOOD.split("[end]")[0] + '[end]\nrule = "sensors"\n')
+    assert main(["sim", "--site", str(sensors), "--out", str(out)]) == 2
+    assert "give the simulated one with --source X,Y" in capsys.readouterr().err

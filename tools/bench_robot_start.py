@@ -14,7 +14,9 @@ Three figures, each the median of its repeats (docs/benchmarks.md keeps them):
   once a second);
 - `max_rss_mib`: the run process's peak resident memory (wait4's rusage, whole run);
 - `help_cpu_s`, `run_cpu_s`: their CPU seconds (user + system), which other load on the
-  machine moves far less than the wall times.
+  machine moves far less than the wall times;
+- `startup_s`, `startup_cpu_s`, `startup_rss_mib`: `run` up to its first port, which does
+  not exist (exit status 1): the start-up alone, its wall and CPU time and peak memory.
 
 The run starts 1.5 m downwind of the source of fusion-turbulent-v1 and ends when it is
 found (or at the scenario's time limit): `--scenario fusion-turbulent-v1 --start-pose
@@ -133,6 +135,30 @@ def one_run(extra: list[str], site: bool) -> tuple[float, float, float, float]:
     return first_packet[0], first_s, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime
 
 
+def to_first_port(site: bool) -> tuple[float, float, float]:
+    """(wall s, CPU s, max RSS MiB) of `run` up to its first port, which does not exist:
+    the start-up alone (imports, configuration, the controller), no search."""
+    with tempfile.TemporaryDirectory() as out:
+        where = ["--scenario", SCENARIO_ID, "--start-pose", "1.5,1.5,0"]
+        if site:
+            path = os.path.join(out, "site.toml")
+            with open(path, "w") as handle:
+                now = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
+                handle.write(SITE.format(now=now))
+            where = ["--site", path]
+        command = [*OSL_LITE, "run", *where, "--opencr", os.path.join(out, "none")]
+        start_s = time.perf_counter()
+        child = subprocess.Popen(
+            [*command, "--sensors", "x", "--out", os.path.join(out, "runs")],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        _, status, usage = os.wait4(child.pid, 0)
+        wall_s = time.perf_counter() - start_s
+    assert os.waitstatus_to_exitcode(status) == 1  # at the missing port
+    return wall_s, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024.0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=10, help="`run --help` timings")
@@ -147,6 +173,7 @@ def main() -> int:
     args = parser.parse_args()
     helps = [help_seconds() for _ in range(args.repeats)]
     runs = [one_run(args.extra, args.site) for _ in range(args.runs)]
+    starts = [to_first_port(args.site) for _ in range(args.repeats)]
     figures = {
         "osl_lite": os.path.dirname(__import__("osl_lite").__file__),
         "help_s": round(statistics.median(h[0] for h in helps), 3),
@@ -158,6 +185,9 @@ def main() -> int:
         "first_command_s_all": [round(r[1], 3) for r in runs],
         "max_rss_mib": round(max(r[2] for r in runs), 1),
         "run_cpu_s": round(statistics.median(r[3] for r in runs), 3),
+        "startup_s": round(statistics.median(r[0] for r in starts), 3),
+        "startup_cpu_s": round(statistics.median(r[1] for r in starts), 3),
+        "startup_rss_mib": round(statistics.median(r[2] for r in starts), 1),
     }
     print(json.dumps(figures, indent=1))
     return 0

@@ -118,6 +118,10 @@ def _usage(parser: argparse.ArgumentParser) -> str:
     for action in parser._actions:
         if isinstance(action, argparse._HelpAction):
             continue
+        if isinstance(action, argparse._SubParsersAction):  # `osl-lite site check FILE ...`
+            nested = [f"{name} {_usage(sub)}".strip() for name, sub in action.choices.items()]
+            parts.append(f"[{' | '.join(nested)}]")
+            continue
         if not action.option_strings:
             parts.append(f"[{action.dest}]" if action.nargs == "?" else action.dest)
             continue
@@ -1156,10 +1160,11 @@ def _check_commands(
         options = {s for a in parser._actions for s in a.option_strings}
         tokens = rest.split()
         for action in parser._actions:  # a nested action (`osl-lite site check`): its options
-            if isinstance(action, argparse._SubParsersAction) and tokens[:1]:
-                nested = action.choices.get(tokens[0])
-                if nested is not None:
-                    options |= {s for a in nested._actions for s in a.option_strings}
+            if isinstance(action, argparse._SubParsersAction):
+                for word in tokens:
+                    nested = action.choices.get(word.lstrip("["))
+                    if nested is not None:
+                        options |= {s for a in nested._actions for s in a.option_strings}
         for i, token in enumerate(tokens):
             option = re.match(r"\[?(--?[a-z][\w-]*)", token)
             if option and option.group(1) not in options:

@@ -140,7 +140,8 @@ def run_robot(
 ) -> RunSummary:
     """One search; always leaves the motors stopped. StartError when a device is wrong.
 
-    `task` is the search as the robot sees it (SearchTask.from_scenario); `time_limit_s`,
+    `task` is the search as the robot sees it (the site's, osl_lite/site.py
+    `Site.search_task`; SearchTask.from_scenario in the emulator's tests); `time_limit_s`,
     when given, replaces its time limit. `clock` [s] times the search, the devices' stale
     limits and the heartbeat: the emulator's SimulatedClock in tests, else monotonic.
     `camera`, when given (and `vision` is not), is started here and stopped at the end.
