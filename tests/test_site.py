@@ -271,8 +271,8 @@ def test_run_starts_from_the_commissioned_baseline(tmp_path, caplog, monkeypatch
     simulator's (the run stops at the missing port, after the controller is built)."""
     import logging
 
-    import osl_lite.hw.robot_run as robot_run
     from osl_lite.cli import main
+    from osl_lite.hw import robot_run
 
     caplog.set_level(logging.INFO, logger="osl_lite.robot")
     built = {}
