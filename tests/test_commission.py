@@ -206,3 +206,43 @@ def test_docs_robot_md_takes_a_new_user_from_an_empty_site_to_a_run(tmp_path):
     assert result.stdout.startswith("found (search ended: found)")
     assert read_site(tmp_path / "site.toml").commissioned is not None
     assert Path(tmp_path / "runs" / "latest" / "run.json").is_file()
+
+
+class FrameSource:
+    """A camera at about 30 frames/s (the wall clock), or one that cannot open."""
+
+    def __init__(self, source: str, params) -> None:
+        if source == "gone":
+            raise OSError("no such camera")
+
+    def read(self):
+        import time
+
+        import numpy as np
+
+        time.sleep(1 / 30)
+        return np.zeros((48, 64, 3), dtype=np.uint8)
+
+    def close(self) -> None:
+        pass
+
+
+class NoPlume:
+    def detect(self, bgr_image):
+        return []
+
+
+@pytest.mark.parametrize("source", ["frames", "gone"])
+def test_the_camera_says_its_frame_rate_and_detection_passes(source):
+    from osl_lite.hw.camera import CameraVision
+
+    camera = CameraVision(source, NoPlume(), opener=FrameSource)
+    with running_emulator(clean_air=True, **FAST) as emulator:
+        report = commission(*emulator.paths, 20.0, camera=camera, clock=emulator.clock)
+    (check,) = [d for d in report.devices if d.name == "camera"]
+    if source == "gone":
+        assert not check.ok and "cannot open: no such camera" in check.found
+        return
+    assert check.ok, check.found
+    fps = float(check.found.split()[0])  # "29.4 frames/s, 3 detection passes, 0 boxes"
+    assert 10.0 < fps <= 31.0 and "detection passes, 0 boxes" in check.found

@@ -171,8 +171,10 @@ def commission(
         ports.append(port)
         return port
 
+    camera_start_s = 0.0
     try:
         if camera is not None:
+            camera_start_s = camera.clock()  # the camera's own clock: the wall's
             camera.start()
         opencr_port = opened(opencr_url, "opencr", device="OpenCR")
         if opencr_port is not None:
@@ -210,7 +212,7 @@ def commission(
         else:
             report.mq3.refused = "no sensor board: the MQ-3 was not read"
         if camera is not None:
-            report.devices.append(_camera_check(camera, seconds))
+            report.devices.append(_camera_check(camera, camera.clock() - camera_start_s))
     finally:
         if camera is not None:
             camera.stop()
@@ -341,6 +343,7 @@ def _window(
 
 
 def _camera_check(camera: CameraVision, seconds: float) -> DeviceCheck:
+    """Frames per second over `seconds` of the camera's clock, and its detection passes."""
     counters = camera.counters()
     if counters["camera_error"]:
         return DeviceCheck("camera", False, str(counters["camera_error"]))
