@@ -58,15 +58,16 @@ def search(
     start_pose: Pose = NEAR_SOURCE,
     laser: bool = False,
     windsonic: bool = False,
+    task: SearchTask | None = None,
     **kwargs,
 ) -> RunSummary:
     """One run_robot search through the emulator's ptys (its laser's too with laser=True,
-    its WindSonic's with windsonic=True)."""
+    its WindSonic's with windsonic=True); `task` instead of the scenario's."""
     opencr_path, sensors_path = emulator.paths
     return run_robot(
         opencr_path,
         sensors_path,
-        SearchTask.from_scenario(SCENARIO),
+        task or SearchTask.from_scenario(SCENARIO),
         "fusion",
         CONFIG,
         start_pose,

@@ -246,3 +246,34 @@ def test_the_camera_says_its_frame_rate_and_detection_passes(source):
     assert check.ok, check.found
     fps = float(check.found.split()[0])  # "29.4 frames/s, 3 detection passes, 0 boxes"
     assert 10.0 < fps <= 31.0 and "detection passes, 0 boxes" in check.found
+
+
+def test_a_site_without_a_known_source_ends_when_the_controller_declares(tmp_path):
+    """A sensors-rule site's task has no source: the run goes on until the controller
+    declares (its at_source flag, here forced on the 6th step), then ends "found"."""
+    import dataclasses
+
+    from emulator_harness import CONFIG, search
+
+    from osl_lite.controller import Controller
+    from osl_lite.hw.task import SearchTask
+
+    class DeclaresAtStep5(Controller):
+        steps = 0
+
+        def step(self, frame):
+            decision = super().step(frame)
+            self.steps += 1
+            if self.steps > 5:
+                flags = dataclasses.replace(decision.flags, at_source=True)
+                decision = dataclasses.replace(decision, flags=flags)
+            return decision
+
+    task = SearchTask.from_scenario(get_scenario("fusion-turbulent-v1"))
+    task = dataclasses.replace(task, source_xy_m=None, success_radius_m=0.0)
+    with running_emulator(start_pose=STILL) as emulator:
+        summary = search(
+            emulator, tmp_path / "run", controller=DeclaresAtStep5(CONFIG, "fusion"), task=task
+        )
+    assert (summary.outcome, summary.exit_code) == ("found", 0)
+    assert summary.steps == 6 and summary.motors_stopped
