@@ -1012,10 +1012,12 @@ def cmd_emulate(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    import logging
+
     from osl_lite.hw.robot_run import StartError, run_robot, summary_line
     from osl_lite.hw.transport import PortError
     from osl_lite.outputs import OutputError
-    from osl_lite.site import controller_config_for_site
+    from osl_lite.site import KnownSource, controller_config_for_site
 
     _setup_robot_logging()
     controller_part, scenario_part, io_params = _robot_overrides(args.config)
@@ -1023,6 +1025,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     site, where = _robot_site(args, scenario_part)
     baseline_adc = _baseline_adc(args.baseline_adc, site, where, io_params)
     camera = _camera(args)
+    if camera is None and not isinstance(site.end, KnownSource):
+        logging.getLogger("osl_lite.robot").warning(
+            "%s ends the search by the sensors' rule, which needs a plume box: without "
+            "--camera the search ends at its time limit",
+            where,
+        )
     config = controller_config_for_site(site, controller_part, baseline_adc)
     try:
         summary = run_robot(
