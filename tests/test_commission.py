@@ -138,21 +138,30 @@ def stop(emulator: subprocess.Popen) -> None:
 
 
 @pytest.mark.realtime
-def test_the_command_refuses_a_warming_sensor_and_writes_nothing(tmp_path, capsys):
-    from osl_lite.cli import main
-
+def test_the_command_refuses_a_warming_sensor_and_a_missing_device_and_writes_nothing(tmp_path):
+    """`osl-lite commission` against `osl-lite emulate --mq3-warming 400` (a cold MQ-3,
+    80 counts/min of creep at first) with a laser port that does not exist: both said,
+    exit status 1, the site file untouched."""
     site = tmp_path / "site.toml"
     site.write_text(SITE.read_text())
     before = site.read_bytes()
-    with running_emulator(realtime=True, clean_air=True, mq3_warming_adc=400.0) as emulator:
-        opencr, sensors = emulator.paths
-        argv = ["commission", "--opencr", opencr, "--sensors", sensors, "--site", str(site)]
-        status = main([*argv, "--seconds", "5"])
-    out, err = capsys.readouterr()
-    assert status == 1, out + err
-    assert "opencr: ok: Turtlebot3 OpenCR" in out
+    emulator, paths = start_emulator("--site", str(site), "--clean-air", "--mq3-warming", "400")
+    try:
+        argv = ["commission", "--opencr", paths["opencr"], "--sensors", paths["sensors"]]
+        argv += ["--laser", str(tmp_path / "no-laser"), "--site", str(site), "--seconds", "5"]
+        result = subprocess.run(
+            [*OSL_LITE, *argv], capture_output=True, text=True, cwd=ROOT, timeout=60
+        )
+    finally:
+        stop(emulator)
+    assert result.returncode == 1, result.stdout + result.stderr
+    out = result.stdout
+    assert "opencr: ok: Turtlebot3 OpenCR" in out and "sensor_board: ok:" in out
+    assert "laser: FAILED: cannot open serial port" in out
     assert "mq3: baseline REFUSED: the MQ-3 is still warming" in out
-    assert err.strip() == f"osl-lite: error: commissioning failed: nothing written to {site}"
+    assert (
+        result.stderr.strip() == f"osl-lite: error: commissioning failed: nothing written to {site}"
+    )
     assert site.read_bytes() == before
 
 
