@@ -25,6 +25,8 @@ from osl_lite.robot_geometry import DISC_RADIUS_M, WHEEL_SEPARATION_M
 THRESHOLD_KINDS: tuple[str, ...] = ("baseline-noise", "ema", "fixed")
 # Obstacle-avoid by `obstacle.avoid`: 001's Algorithm 1, or the lab's turn on the spot.
 AVOID_KINDS: tuple[str, ...] = ("algorithm-1", "turn-in-place")
+# How the source is declared (Declare.rule): near a known source, or by the sensors.
+DECLARE_RULES: tuple[str, ...] = ("known-source", "sensors")
 
 
 @dataclass(frozen=True)
@@ -139,11 +141,28 @@ class Detection(Params):
 
 @dataclass(frozen=True)
 class Declare(Params):
-    """Source declaration by proximity to a known source, as 001 scores a run (benchmarking)."""
+    """How the controller declares the source. rule "known-source": by proximity to a known
+    source, as 001 scores a run (benchmarking); rule "sensors": when, for hold_s without a
+    break, the MQ-3 reads odour_margin_adc above threshold.clean_air_adc and the plume box
+    is at least box_width_fraction of the image wide (a site's [end], osl_lite/site.py)."""
 
     source_x_m: float | None = param(None, "m", -1e3, 1e3, "scenario")
     source_y_m: float | None = param(None, "m", -1e3, 1e3, "scenario")
     radius_m: float = param(0.9, "m", 0.0, 10.0, "[001] section 3.6")
+    rule: str = param("known-source", "", None, None, "site [end] rule")
+    odour_margin_adc: float = param(
+        100.0, "ADC counts", 1.0, 1023.0, "[G] 10 % of full scale; tests/test_site.py"
+    )
+    box_width_fraction: float = param(
+        0.4, "", 0.05, 1.0, "[G] the plume fills the view; tests/test_site.py"
+    )
+    hold_s: float = param(0.5, "s", 0.0, 60.0, "[G] 5 steps at 10 Hz; tests/test_site.py")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.rule not in DECLARE_RULES:
+            valid = ", ".join(DECLARE_RULES)
+            raise ConfigError(f"rule = {self.rule!r} is not a declaration rule: valid are {valid}")
 
 
 @dataclass(frozen=True)
@@ -275,31 +294,32 @@ class ConfigFile:
     robot: dict[str, Any] = field(default_factory=dict)
 
 
-def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file; any reason it cannot be read is a ConfigError with the reason."""
+def read_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
+    """Read a TOML file; any reason it cannot be read is a ConfigError with the reason
+    (`what` names the file in it: "config file", "site file")."""
     if not os.path.lexists(path):
-        raise ConfigError(f"config file not found: {path}")
+        raise ConfigError(f"{what} not found: {path}")
     if os.path.isdir(path):
-        raise ConfigError(f"config file {path} is a directory, expected a TOML file")
+        raise ConfigError(f"{what} {path} is a directory, expected a TOML file")
     try:  # a regular file (a FIFO is never opened), at most MAX_CONFIG_BYTES
-        raw = read_bytes(path, "TOML config file", MAX_CONFIG_BYTES)
+        raw = read_bytes(path, f"TOML {what}", MAX_CONFIG_BYTES)
     except InputError as exc:
         raise ConfigError(str(exc)) from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(
-            f"config file {path} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
+            f"{what} {path} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
             f"{exc.start}): TOML files are UTF-8"
         ) from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config file {path} is not valid TOML: {exc}") from None
+        raise ConfigError(f"{what} {path} is not valid TOML: {exc}") from None
     except RecursionError:
-        raise ConfigError(f"config file {path} nests arrays or tables too deeply") from None
+        raise ConfigError(f"{what} {path} nests arrays or tables too deeply") from None
     except ValueError as exc:  # an integer of more digits than Python converts (4300)
-        raise ConfigError(f"config file {path} is not a usable TOML file: {exc}") from None
+        raise ConfigError(f"{what} {path} is not a usable TOML file: {exc}") from None
 
 
 def split_config(data: dict[str, Any]) -> ConfigFile:

@@ -23,9 +23,12 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-SCENARIO_VERSIONS = (1, 2)  # the versions every paper's arena has
-DEFAULT_SCENARIO_VERSION = 2  # the meandering wind (docs/plume.md)
-FUSION_VERSIONS = (1, 2, 3)  # 001's arena has a -v3 too: the lab's own (docs/lab.md)
+# the versions' home is sim_options.py (the parser reads them there); named here too
+from osl_lite.sim_options import (
+    DEFAULT_SCENARIO_VERSION,
+    FUSION_VERSIONS,
+    SCENARIO_VERSIONS,
+)
 
 
 @dataclass(frozen=True)

@@ -42,8 +42,8 @@ from osl_lite.controller import Decision
 from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
 from osl_lite.inputs import InputError, check_regular, parse_json, size_text
 from osl_lite.outputs import check_destination
-from osl_lite.policy.contract import ContractError
 from osl_lite.policy.dagger import ShadowRecorderFactory
+from osl_lite.policy.provenance import read_provenance
 from osl_lite.policy.runtime import PolicyModel, models_dir
 from osl_lite.policy.state import (
     COMMAND_NAMES,
@@ -251,13 +251,9 @@ def record(
 def _model_identity(method: str) -> dict[str, Any]:
     """The driver's ONNX file: its name, SHA-256 and the datasets it was trained on;
     ContractError (one line) for a model that is missing, broken or has no provenance."""
-    model = PolicyModel.load(models_dir() / f"{method}.onnx")  # every check of a load
-    trained_on = model.sidecar.get("provenance")
-    if not isinstance(trained_on, dict):
-        raise ContractError(
-            f"{model.path.with_suffix('.json')}: no provenance object: a DAgger driver must "
-            f"name the datasets it was trained on"
-        )
+    path = models_dir() / f"{method}.onnx"
+    model = PolicyModel.load(path)  # every check of a load
+    trained_on = read_provenance(path)["provenance"]
     files = [trained_on.get("dataset_file")] if "dataset_file" in trained_on else []
     datasets = trained_on.get("datasets", [])
     files += (

@@ -132,11 +132,20 @@ class Site:
     def of(cls, scenario: Any) -> Site:
         return cls(scenario.arena, scenario.fans, scenario.source_xy_m, scenario.success_radius_m)
 
+    @classmethod
+    def of_site(cls, site: Any) -> Site:
+        """A robot's site file (osl_lite/site.py): its walls and obstacles, no fans; the
+        source circle where the search ends at a known source."""
+        end = site.end
+        known = hasattr(end, "source_xy_m")
+        source = tuple(end.source_xy_m) if known else site.walls.vertices_m[0]
+        return cls(site, (), source, end.radius_m if known else 0.0)
+
     def metadata(self) -> dict[str, str]:
         a = self.arena
         return {
-            "walls_m": json.dumps([a.x_min_m, a.x_max_m, a.y_min_m, a.y_max_m]),
-            "boxes_m": json.dumps([[b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m] for b in a.boxes]),
+            "walls_m": json.dumps(a.wall_polygon().as_lists()),
+            "obstacles_m": json.dumps([o.as_lists() for o in a.obstacle_polygons()]),
             "source_xy_m": json.dumps(list(self.source_xy_m)),
             "success_radius_m": repr(self.success_radius_m),
         }

@@ -39,14 +39,10 @@ Outline = list[tuple[float, float]]  # a closed loop of (x, y) corners [m], worl
 
 
 def outlines(arena: Any) -> list[Outline]:
-    """The walls' outline, then each obstacle's: what `scene_update` draws."""
-    loops = [_rectangle(arena.x_min_m, arena.x_max_m, arena.y_min_m, arena.y_max_m)]
-    loops += [_rectangle(b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m) for b in arena.boxes]
-    return loops
-
-
-def _rectangle(x0: float, x1: float, y0: float, y1: float) -> Outline:
-    return [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+    """The walls' outline, then each obstacle's: what `scene_update` draws. `arena` is
+    anything with `wall_polygon()` and `obstacle_polygons()` (a simulator arena of either
+    kind, a robot's site)."""
+    return [list(p.vertices_m) for p in (arena.wall_polygon(), *arena.obstacle_polygons())]
 
 
 def timestamp(t_s: float) -> Timestamp:
