@@ -250,22 +250,77 @@ def arena_patchiness() -> str:
 
 
 def results_by_plume() -> str:
-    """001 Table 3: the paper, ours on the -v1 wind and ours on the -v2 meander."""
+    """001 Table 3: the paper, the lab's own one-fan runs, and ours on -v1, -v2 and -v3."""
     from osl_lite.experiments import FUSION_TABLE3
 
     v1 = _cells("results/fusion-table3.json")
     v2 = _cells("results/v2/fusion-table3.json")
+    v3 = _cells("results/v3/fusion-table3.json")
+    lab_runs = {c["method"]: c["lab"] for c in _load(LAB_COMPARE)["cells"]}
     lines = [
-        "| Airflow | Method | paper: success, mean time | ours, -v1 wind | ours, -v2 meander |",
-        "|---|---|---|---|---|",
+        "| Airflow | Method | paper: success, mean time | the lab's runs, one fan, 120 s "
+        "| ours, -v1 wind | ours, -v2 meander | ours, -v3 the lab's arena |",
+        "|---|---|---|---|---|---|---|",
     ]
     for cell in FUSION_TABLE3.cells:
         paper = FUSION_TABLE3.paper[cell]
-        a, b = v1[cell], v2[(cell[0].removesuffix("-v1") + "-v2", cell[1])]
+        base = cell[0].removesuffix("-v1")
+        a, b, c = v1[cell], v2[(base + "-v2", cell[1])], v3[(base + "-v3", cell[1])]
+        lab = lab_runs.get(cell[1]) if "laminar" in cell[0] else None
+        lab_text = (
+            "held back"
+            if lab is None
+            else f"{lab['successes']}/{lab['runs']}, {lab['mean_time_s']:.1f} s"
+        )
         lines.append(
             f"| {_airflow(cell[0])} | {cell[1]} | {paper.successes}/{paper.trials}, "
-            f"{paper.mean_time_s:.1f} s | {_pct(a)}, {a['mean_time_s']:.1f} s "
-            f"| {_pct(b)}, {b['mean_time_s']:.1f} s |"
+            f"{paper.mean_time_s:.1f} s | {lab_text} | {_pct(a)}, {a['mean_time_s']:.1f} s "
+            f"| {_pct(b)}, {b['mean_time_s']:.1f} s | {_pct(c)}, {c['mean_time_s']:.1f} s |"
+        )
+    return "\n".join(lines)
+
+
+LAB_COMPARE = "results/v3/lab-compare-one-fan.json"
+# issue 21's targets on the one-fan runs: success within 0.15, mean time within 15 %,
+# fusion's shares within 10 points, occupancy overlap at least 0.55
+LAB_TARGETS = {"success": 0.15, "time": 0.15, "share_points": 10, "overlap": 0.55}
+
+
+def lab_compare_table() -> str:
+    """`osl-lite lab-compare` on the one-fan runs, -v3 and the lab's profile, per cell."""
+    data = _load(LAB_COMPARE)
+    lines = [
+        "| method | success, lab | sim | mean time [s], lab | sim | mean path [m], lab | sim "
+        "| shares V / A / O / C [%], lab | sim | occupancy overlap | lab's two halves "
+        "| targets met |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for cell in data["cells"]:
+        lab, sim = cell["lab"], cell["sim"]
+        names = ("vision", "obstacle-avoid", "olfaction", "crosswind")
+
+        def shares(side: dict) -> str:
+            return " / ".join(f"{100 * side['behaviour_shares'].get(n, 0.0):.0f}" for n in names)
+
+        met = [
+            abs(sim["success_rate"] - lab["success_rate"]) <= LAB_TARGETS["success"],
+            abs(sim["mean_time_s"] / lab["mean_time_s"] - 1.0) <= LAB_TARGETS["time"],
+            cell["occupancy_overlap"] >= LAB_TARGETS["overlap"],
+        ]
+        if cell["method"] == "fusion":
+            met.append(
+                all(
+                    abs(sim["behaviour_shares"].get(n, 0.0) - lab["behaviour_shares"].get(n, 0.0))
+                    <= LAB_TARGETS["share_points"] / 100
+                    for n in names
+                )
+            )
+        lines.append(
+            f"| {cell['method']} | {lab['successes']}/{lab['runs']} "
+            f"| {sim['successes']}/{sim['runs']} | {lab['mean_time_s']:.1f} "
+            f"| {sim['mean_time_s']:.1f} | {lab['mean_path_m']:.2f} | {sim['mean_path_m']:.2f} "
+            f"| {shares(lab)} | {shares(sim)} | {cell['occupancy_overlap']:.2f} "
+            f"| {cell['lab_halves_overlap']:.2f} | {sum(met)} of {len(met)} |"
         )
     return "\n".join(lines)
 
@@ -879,6 +934,7 @@ GENERATORS: dict[tuple[str, str], Callable[[], str]] = {
     ("README.md", "results-by-plume"): results_by_plume,
     ("README.md", "trace-by-plume"): trace_by_plume,
     ("docs/results.md", "trace-table2-v2"): lambda: trace_table2("results/v2", 2),
+    ("docs/lab.md", "lab-compare-one-fan"): lab_compare_table,
     ("docs/results.md", "trace-unseen-v2"): lambda: trace_unseen(
         "results/v2/trace-unseen-100.json", 2
     ),
