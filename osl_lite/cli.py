@@ -4,7 +4,7 @@ A wrong name, option, config file or destination ends with one line on stderr th
 what is valid, and exit status 2; never a traceback. Results are checked writable before
 the work starts, and written whole (osl_lite/outputs.py). Long commands draw a progress
 line on stderr when it is a terminal (`--quiet` turns it off). Ctrl-C stops at once with
-exit status 130.
+exit status 130, SIGTERM with 143 (osl_lite/signals.py), writing nothing partial.
 """
 
 from __future__ import annotations
@@ -18,12 +18,19 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
+from osl_lite import signals
+from osl_lite.onnx.models import DETECTOR_FILE
+from osl_lite.sim_options import (
+    DEFAULT_SCENARIO_VERSION,
+    FUSION_VERSIONS,
+    MAX_TRIALS,
+    SCENARIO_VERSIONS,
+)
 
 EXIT_USAGE = 2
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
-SHIPPED_DETECTOR = "plume_detector.onnx"  # detector.SHIPPED_MODEL, named in the help
+DEFAULT_ROBOT_SCENARIO = "fusion-turbulent-v1"  # emulate / run without --site
 
 DESCRIPTION = """\
 Odour source localization for a Turtlebot3 (vision and olfaction fusion, and the
@@ -110,8 +117,58 @@ def _add_sim_camera(p: argparse.ArgumentParser) -> None:
         "--detector",
         type=Path,
         metavar="MODEL",
-        help=f"YOLO export in ONNX for --camera rendered (default: models_onnx/{SHIPPED_DETECTOR})",
+        help=f"YOLO export in ONNX for --camera rendered (default: models_onnx/{DETECTOR_FILE})",
     )
+
+
+def _add_record_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--record",
+        action="store_true",
+        help="also write run.mcap beside the step log: every step for Foxglove and `osl-lite "
+        "replay` (pip install 'osl-lite[foxglove]'; docs/robot.md)",
+    )
+    p.add_argument(
+        "--foxglove",
+        nargs="?",
+        const="127.0.0.1:8765",
+        metavar="[HOST:]PORT",
+        help="serve the run live to Foxglove on a WebSocket (default 127.0.0.1:8765; "
+        "another host only when named)",
+    )
+
+
+def _recorder(args: argparse.Namespace, kind: str, scenario, config, **run: Any):
+    """The Recorder that --record / --foxglove ask for (None without either); the live
+    server listens from here on. foxglove-sdk is imported only here."""
+    if not args.record and args.foxglove is None:
+        return None
+    try:
+        from osl_lite.record.address import parse_address
+        from osl_lite.record.recorder import Recorder, RecordError, RunInfo, Site
+        from osl_lite.record.sim import SimRecorder
+    except ImportError as exc:
+        raise UsageError(
+            f"--record / --foxglove need foxglove-sdk ({exc}): pip install 'osl-lite[foxglove]'"
+        ) from None
+    live = None
+    if args.foxglove is not None:
+        try:
+            live = parse_address(args.foxglove)
+        except ValueError as exc:
+            raise UsageError(f"--foxglove: {exc}") from None
+    make = SimRecorder if kind == "sim" else Recorder
+    is_site = not hasattr(scenario, "arena")  # the robot's site file, not a scenario
+    name = getattr(scenario, "id", "site")
+    info = RunInfo(kind, args.method, config, name, **run)
+    scene = Site.of_site(scenario) if is_site else Site.of(scenario)
+    try:
+        recorder = make(info, scene, live, args.record, laser_x_m=config.moth.guard_laser_x_m)
+    except RecordError as exc:
+        raise UsageError(str(exc)) from None
+    if live is not None:
+        print(f"foxglove: ws://{live[0]}:{recorder.live_port}", flush=True)
+    return recorder
 
 
 def _camera_overrides(args: argparse.Namespace, overrides: dict[str, Any]) -> dict[str, Any]:
@@ -123,7 +180,7 @@ def _camera_overrides(args: argparse.Namespace, overrides: dict[str, Any]) -> di
         raise UsageError("--detector needs --camera rendered")
     camera = {"mode": args.camera}
     if args.detector is not None:
-        camera["detector_model"] = str(args.detector.resolve())
+        camera["detector_model"] = os.path.abspath(args.detector)  # a link loop is not resolved
     sensors = dict(overrides.get("sensors", {}))
     sensors["camera"] = {**sensors.get("camera", {}), **camera}
     return {**overrides, "sensors": sensors}
@@ -145,8 +202,6 @@ def _check_rendered(scenario) -> None:
 
 
 def _add_trials_options(p: argparse.ArgumentParser, required: bool) -> None:
-    from osl_lite.trials import MAX_TRIALS
-
     p.add_argument(
         "--trials",
         type=_bounded_int(1, MAX_TRIALS),
@@ -225,9 +280,22 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = _command(sub, "sim", "one simulated search: its step log and trajectory picture")
     _add_common(p)
+    p.add_argument(
+        "--site",
+        type=Path,
+        metavar="FILE",
+        help="instead of --scenario, a site file's arena (osl_lite/sim/site_scenario.py)",
+    )
+    p.add_argument(
+        "--source",
+        metavar="X,Y",
+        help="with --site: the simulated source [m] (needed when the site's search ends by "
+        "the sensors' rule; default the known source)",
+    )
     _add_sim_camera(p)
     p.add_argument("--start", type=_bounded_int(0), default=0, help="index of the start pose")
     p.add_argument("--out", type=Path, default=Path("runs/sim"), help="folder for the log")
+    _add_record_options(p)
 
     p = _command(sub, "trials", "repeated simulated searches: a Table 3 row or a JSON")
     _add_common(p)
@@ -245,10 +313,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--scenario-version",
         type=int,
-        choices=SCENARIO_VERSIONS,
-        default=DEFAULT_SCENARIO_VERSION,
-        help="the cells' scenarios: -v2, Farrell's meandering wind (default), or -v1, "
-        "each fan jet swinging rigidly (docs/plume.md)",
+        choices=FUSION_VERSIONS,
+        default=None,
+        help="the cells' scenarios: -v3, the lab's own arena (001's default, docs/lab.md), "
+        "-v2, Farrell's meandering wind (000's default), or -v1, each fan jet swinging "
+        "rigidly (docs/plume.md)",
     )
     _add_sim_camera(p)
 
@@ -265,6 +334,34 @@ def build_parser() -> argparse.ArgumentParser:
 
     _command(sub, "scenarios", "list the scenarios")
     _command(sub, "methods", "list the methods")
+
+    from osl_lite.trials import MAX_TRIALS
+
+    p = _command(sub, "lab-compare", "a lab's own runs beside simulated runs of each cell")
+    p.add_argument("data_dir", type=Path, metavar="DATA_DIR", help="folder with trajectories.csv")
+    p.add_argument(
+        "--scenario-version",
+        type=_bounded_int(1),
+        required=True,
+        help="the fusion arenas' version the cells run on (fusion-laminar-vN, -turbulent-vN)",
+    )
+    p.add_argument("--config", type=Path, help="TOML file with [controller.*] / [scenario.*]")
+    p.add_argument("--seed", type=_bounded_int(0), default=0, help="first seed of every cell")
+    p.add_argument("--json", type=Path, help="write every figure here")
+    p.add_argument("--png", type=Path, help="draw the lab's and the simulated runs here")
+    p.add_argument(
+        "--trials",
+        type=_bounded_int(1, MAX_TRIALS),
+        default=40,
+        help=f"simulated trials per cell (1..{MAX_TRIALS})",
+    )
+    p.add_argument(
+        "--workers",
+        type=_bounded_int(1, _max_workers()),
+        default=None,
+        help=f"worker processes (1..{_max_workers()}; default: all cores)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
     p = _command(sub, "bench", "latency and speed benchmarks of this machine")
     p.add_argument("--json", type=Path, help="write the results here")
@@ -316,44 +413,35 @@ def build_parser() -> argparse.ArgumentParser:
         help="also the rendered camera view as an MJPEG stream on a loopback HTTP port "
         "(printed as `camera: URL`; `osl-lite run --camera URL` reads it)",
     )
+    p.add_argument(
+        "--source",
+        metavar="X,Y",
+        help="with --site: the simulated source [m] (needed when the site's search ends by "
+        "the sensors' rule; default the known source)",
+    )
+    p.add_argument(
+        "--clean-air",
+        action="store_true",
+        help="the source closed, as for commissioning: no odour is released",
+    )
+    p.add_argument(
+        "--mq3-warming",
+        type=_adc_counts,
+        default=0.0,
+        metavar="ADC",
+        help="a warming MQ-3: its readings this many counts high at start, settling with a "
+        "5-minute time constant (`osl-lite commission` refuses its baseline)",
+    )
 
     p = _command(sub, "run", "one search on the robot over serial")
     _add_robot_common(p)
-    p.add_argument("--opencr", required=True, help="OpenCR serial port, e.g. /dev/ttyACM0")
-    p.add_argument("--sensors", required=True, help="sensor-board serial port, e.g. /dev/ttyUSB0")
+    _add_devices(p)
     p.add_argument(
-        "--laser",
-        metavar="PATH",
-        help="LDS-02 laser serial port, e.g. /dev/ttyUSB1 (default: no laser)",
-    )
-    p.add_argument(
-        "--windsonic",
-        metavar="PATH",
-        help="WindSonic wired to the Pi, e.g. /dev/ttyUSB2; its wind replaces the "
-        "board's (default: the board's; port settings in [robot.windsonic])",
-    )
-    p.add_argument(
-        "--camera",
-        default="none",
-        metavar="SOURCE",
-        help="'none' (no vision), a camera index (0), a video file, a stream URL "
-        "(http://..., rtsp://...) or 'picamera2' (the Pi camera stack)",
-    )
-    p.add_argument(
-        "--detector",
-        type=Path,
-        metavar="MODEL",
-        help=f"YOLO export in ONNX for --camera (default: models_onnx/{SHIPPED_DETECTOR})",
-    )
-    p.add_argument(
-        "--detector-layout",
-        default="auto",
-        help="its output layout: auto, yolov5, yolov7-grid, yolov7-end2end, yolov8, yolov8-nms",
-    )
-    p.add_argument(
-        "--detector-resize",
-        default="letterbox",
-        help="letterbox (grey 114, the exporters' default) or stretch (Roboflow 'Stretch to')",
+        "--baseline-adc",
+        type=_adc_counts,
+        metavar="N",
+        help="the MQ-3's clean-air reading [ADC counts] instead of the site's commissioned "
+        "one (said in the log)",
     )
     p.add_argument("--method", default="fusion", help="method (see `osl-lite methods`)")
     p.add_argument(
@@ -364,6 +452,21 @@ def build_parser() -> argparse.ArgumentParser:
         "OUT/<UTC time>/ folder, OUT/latest links the newest; past [robot.records] keep_runs "
         "(default 100) the oldest are removed",
     )
+    _add_record_options(p)
+
+    p = _command(sub, "replay", "a recorded run's sensor frames through a controller again")
+    p.add_argument("recording", type=Path, metavar="RUN.mcap", help="a --record run's run.mcap")
+    p.add_argument("--method", help="the method to replay with (default: the recording's)")
+    p.add_argument(
+        "--config", type=Path, help="TOML file whose [controller.*] applies over the recorded"
+    )
+    p.add_argument(
+        "--detector",
+        type=Path,
+        metavar="MODEL",
+        help="put the recorded camera frames through this YOLO export in ONNX instead",
+    )
+    p.add_argument("--json", type=Path, help="write the per-step differences and summary here")
 
     p = _command(sub, "demos", "expert demonstrations: S and C of every step, one dataset file")
     p.add_argument("--expert", required=True, choices=("moth", "bayes"), help="the expert")
@@ -408,6 +511,36 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_trials_options(p, required=False)
 
+    p = _command(
+        sub, "commission", "check the robot's devices; the MQ-3's clean-air baseline into the site"
+    )
+    _add_devices(p)
+    p.add_argument("--site", type=Path, required=True, metavar="FILE", help="the site file")
+    p.add_argument(
+        "--seconds",
+        type=float,
+        default=60.0,
+        help="the window the MQ-3 and the anemometer are read over, robot still and the air "
+        "clean (5..3600, default 60)",
+    )
+    p.add_argument("--config", type=Path, help="TOML file with [robot.*]")
+
+    p = _command(sub, "site", "write a simulated arena's site file, or check one and draw it")
+    p.add_argument("--from-scenario", metavar="ID", help="the site of this scenario")
+    p.add_argument("--start", type=_bounded_int(0), default=0, help="its start pose's index")
+    p.add_argument("--out", type=Path, metavar="FILE", help="with --from-scenario: write here")
+    check = p.add_subparsers(dest="site_action", parser_class=_Parser, metavar="check")
+    c = check.add_parser("check", help="check a site file (exit 2, one line, if it is wrong)")
+    c.add_argument("file", type=Path, metavar="FILE", help="the site file")
+    c.add_argument("--png", type=Path, metavar="PATH", help="draw it here (needs matplotlib)")
+    c.add_argument(
+        "--commissioned",
+        action="store_true",
+        help="also require a commissioned baseline younger than [robot.commissioning] "
+        "max_age_h (the service's ExecStartPre)",
+    )
+    c.add_argument("--config", type=Path, help="TOML file with [robot.*]")
+
     p = _command(sub, "stop-motors", "velocity zero and torque off (the service's stop hook)")
     p.add_argument("--opencr", required=True, help="OpenCR serial port, e.g. /dev/ttyACM0")
     p.add_argument("--config", type=Path, help="TOML file with [robot.opencr]")
@@ -416,9 +549,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _add_robot_common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
+        "--site",
+        type=Path,
+        metavar="FILE",
+        help="the site file: walls, obstacles, start pose, how the search ends, the "
+        "commissioned baseline (docs/configuration.md)",
+    )
+    p.add_argument(
         "--scenario",
-        default="fusion-turbulent-v1",
-        help="scenario id: the arena, the declared source, the start poses",
+        help=f"instead of --site, a simulated arena's site (default {DEFAULT_ROBOT_SCENARIO} "
+        "without --site): the emulator's shortcut",
     )
     p.add_argument("--start", type=_bounded_int(0), default=0, help="index of the start pose")
     p.add_argument(
@@ -429,6 +569,64 @@ def _add_robot_common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--config", type=Path, help="TOML file with [controller.*] / [scenario.*] / [robot.*]"
     )
+
+
+def _add_devices(p: argparse.ArgumentParser) -> None:
+    """The robot's ports and camera, as `run` and `commission` take them."""
+    p.add_argument("--opencr", required=True, help="OpenCR serial port, e.g. /dev/ttyACM0")
+    p.add_argument("--sensors", required=True, help="sensor-board serial port, e.g. /dev/ttyUSB0")
+    p.add_argument(
+        "--laser",
+        metavar="PATH",
+        help="LDS-02 laser serial port, e.g. /dev/ttyUSB1 (default: no laser)",
+    )
+    p.add_argument(
+        "--windsonic",
+        metavar="PATH",
+        help="WindSonic wired to the Pi, e.g. /dev/ttyUSB2; its wind replaces the "
+        "board's (default: the board's; port settings in [robot.windsonic])",
+    )
+    p.add_argument(
+        "--camera",
+        default="none",
+        metavar="SOURCE",
+        help="'none' (no vision), a camera index (0), a video file, a stream URL "
+        "(http://..., rtsp://...) or 'picamera2' (the Pi camera stack)",
+    )
+    p.add_argument(
+        "--detector",
+        type=Path,
+        metavar="MODEL",
+        help=f"YOLO export in ONNX for --camera (default: models_onnx/{DETECTOR_FILE})",
+    )
+    p.add_argument(
+        "--detector-layout",
+        default="auto",
+        help="its output layout: auto, yolov5, yolov7-grid, yolov7-end2end, yolov8, yolov8-nms",
+    )
+    p.add_argument(
+        "--detector-max-mb",
+        type=_bounded_int(1, 1 << 16),
+        default=256,
+        metavar="MB",
+        help="the largest detector model file read, in MiB (default 256)",
+    )
+    p.add_argument(
+        "--detector-resize",
+        default="letterbox",
+        help="letterbox (grey 114, the exporters' default) or stretch (Roboflow 'Stretch to')",
+    )
+
+
+def _adc_counts(text: str) -> float:
+    """An argparse type: a 10-bit ADC reading, 0..1023."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.0 <= value <= 1023.0:
+        raise argparse.ArgumentTypeError(f"expected ADC counts in 0..1023, got {text!r}")
+    return value
 
 
 def _read_config(path: Path | None):
@@ -513,21 +711,44 @@ def _scenario(scenario_id: str, overrides: dict[str, Any]):
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
-    from osl_lite.outputs import check_writable_dir
+    from osl_lite.controller import Controller
+    from osl_lite.outputs import check_destination, check_writable_dir
     from osl_lite.trials import controller_config_for, run_trial_logged
 
     config_file = _read_config(args.config)
     _check_method(args.method)
-    scenario = _scenario(args.scenario, _camera_overrides(args, config_file.scenario))
+    overrides = _camera_overrides(args, config_file.scenario)
+    if args.site is not None:
+        scenario, config = _site_scenario(args, overrides, config_file.controller)
+    else:
+        if args.source is not None:
+            raise UsageError("--source goes with --site")
+        scenario = _scenario(args.scenario, overrides)
+        config = controller_config_for(scenario, config_file.controller)
     _check_rendered(scenario)
     _check_start(args.start, scenario)
-    config = controller_config_for(scenario, config_file.controller)
+    Controller(config, args.method)  # a learned method's model checked before --out is made
     check_writable_dir(args.out, "--out")
-    args.out.mkdir(parents=True, exist_ok=True)
     log_path = args.out / "steps.csv"
-    result, report = run_trial_logged(
-        scenario, args.method, config, args.seed, args.start, log_path
-    )
+    for name in (log_path, args.out / "trajectory.png"):
+        check_destination(name, "--out")
+    args.out.mkdir(parents=True, exist_ok=True)
+    recorder = _recorder(args, "sim", scenario, config, seed=args.seed, start=args.start)
+    watch = None
+    if recorder is not None:
+        if args.record:
+            recorder.open(args.out / "run.mcap", overwrite=True)
+        watch = recorder.watch
+    try:
+        result, report = run_trial_logged(
+            scenario, args.method, config, args.seed, args.start, log_path, watch=watch
+        )
+    except BaseException:
+        if recorder is not None:
+            recorder.close(None, "stopped", "the simulation was interrupted", fault=True)
+        raise
+    if recorder is not None:
+        recorder.close(None, result.outcome, f"search ended: {result.outcome}", fault=False)
     print(
         f"{scenario.id} {args.method} seed {args.seed} start {args.start}: {result.outcome} "
         f"in {result.time_s:.1f} s, travelled {result.distance_m:.2f} m, "
@@ -538,6 +759,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
     )
     print(f"behaviours: {shares}")
     print(f"step log: {log_path}")
+    if args.record:
+        print(f"recording: {args.out / 'run.mcap'}")
     try:
         from osl_lite.plot import plot_trajectory
     except ImportError:
@@ -551,6 +774,40 @@ def cmd_sim(args: argparse.Namespace) -> int:
         )
         print(f"trajectory: {picture}")
     return 0
+
+
+def _sim_source(args: argparse.Namespace, site) -> tuple[float, float] | None:
+    """--source X,Y [m] for a site's simulated source; None: the site's known source."""
+    from osl_lite.site import KnownSource
+
+    if args.source is None:
+        if not isinstance(site.end, KnownSource):
+            raise UsageError(
+                f"{args.site} ends by the sensors' rule and names no source: give the "
+                "simulated one with --source X,Y"
+            )
+        return None
+    try:
+        source = tuple(float(v) for v in args.source.split(","))
+    except ValueError:
+        source = ()
+    if len(source) != 2 or not all(math.isfinite(v) for v in source):
+        raise UsageError(f"--source {args.source}: expected X,Y in m, e.g. 3.0,1.5")
+    return source
+
+
+def _site_scenario(args: argparse.Namespace, overrides: dict[str, Any], controller_part):
+    """`sim --site`: the site's scenario (osl_lite/sim/site_scenario.py) and its controller,
+    given the simulated MQ-3's clean-air reading as its baseline."""
+    from osl_lite.params import override
+    from osl_lite.sim.sensors import clean_air_adc_counts
+    from osl_lite.sim.site_scenario import scenario_from_site
+    from osl_lite.site import controller_config_for_site
+
+    site = _read_site(args.site)
+    scenario = override(scenario_from_site(site, _sim_source(args, site)), overrides, "scenario.")
+    baseline_adc = clean_air_adc_counts(scenario.sensors.mq3)
+    return scenario, controller_config_for_site(site, controller_part, baseline_adc)
 
 
 class _TrialCounter:
@@ -568,6 +825,7 @@ class _TrialCounter:
         self.progress.update(self.done, self.found, label)
 
     def __call__(self, result) -> None:
+        signals.raise_pending()  # a signal whose first raise was dropped ends it here
         self.done += 1
         self.found += result.outcome == "found"
         self.progress.update(self.done, self.found)
@@ -631,7 +889,13 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         raise UsageError(
             f"unknown experiment '{args.experiment}': valid are {', '.join(EXPERIMENTS)}"
         )
-    experiment = EXPERIMENTS[args.experiment].at_version(args.scenario_version)
+    experiment = EXPERIMENTS[args.experiment]
+    if args.scenario_version is None:
+        args.scenario_version = experiment.default_version
+    try:
+        experiment = experiment.at_version(args.scenario_version)
+    except ValueError as exc:
+        raise UsageError(f"--scenario-version: {exc}") from None
     config_file = _read_config(args.config)
     # every cell's setup is checked before the first trial runs
     cells = []
@@ -680,9 +944,44 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_lab_compare(args: argparse.Namespace) -> int:
+    """osl-lite lab-compare (docs/lab.md): the work is osl_lite/lab/'s."""
+    from osl_lite.lab.compare import plan_comparison, report_json, report_text, run_comparison
+    from osl_lite.outputs import check_writable_file, write_json_atomic
+    from osl_lite.progress import Progress
+
+    plan = plan_comparison(args.data_dir, args.scenario_version, _read_config(args.config))
+    if args.json:
+        check_writable_file(args.json, "--json")
+    if args.png:
+        check_writable_file(args.png, "--png")
+        try:
+            from osl_lite.lab import picture
+        except ImportError as exc:
+            raise UsageError(f"--png: {exc}") from None
+    progress = Progress(len(plan.cells) * args.trials, "lab-compare", quiet=args.quiet)
+    try:
+        compared = run_comparison(plan, args.trials, args.seed, args.workers, progress)
+    except KeyboardInterrupt:
+        progress.close()
+        raise Interrupted(
+            f"interrupted after {progress.done} of {progress.total} trials: nothing written"
+        ) from None
+    progress.close()
+    print(report_text(plan, compared))
+    if args.json:
+        write_json_atomic(
+            args.json, report_json(plan, compared, args.trials, args.seed, args.config)
+        )
+        print(f"wrote {args.json}")
+    if args.png:
+        print(f"wrote {picture.plot_comparison(plan, compared, args.png)}")
+    return 0
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from osl_lite.sweep.grid import check_cells, read_grid
-    from osl_lite.sweep.run import SUMMARY_NAME, plan, run_sweep, summary_table
+    from osl_lite.sweep.run import SUMMARY_NAME, plan, run_sweep, summary_table, sweep_lock
 
     grid = read_grid(args.grid)
     cells = check_cells(grid)  # every cell's scenario and controller, before any trial
@@ -704,8 +1003,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         )
 
     try:
-        with contextlib.closing(executor):
+        with sweep_lock(args.out), contextlib.closing(executor):
             summary = run_sweep(grid, planned, args.out, executor, on_cell, on_result=counter)
+    except OSError as exc:  # a full disk: the cells written are kept, the command resumes
+        counter.progress.close()
+        print(
+            f"osl-lite: error: sweep: cannot write in {args.out}: {exc.strerror or exc}; the "
+            f"cells written are kept and the same command resumes",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
     except KeyboardInterrupt:
         counter.progress.close()
         finished = sum(1 for p in to_run if (args.out / p.checked.cell.file_name).exists())
@@ -750,6 +1057,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     def announce(name: str) -> None:
         nonlocal measured
+        signals.raise_pending()
         progress.update(measured, note=f"measuring {name}")
         measured += 1
 
@@ -783,6 +1091,7 @@ def cmd_plume_stats(args: argparse.Namespace) -> int:
 
     def on_seed(_: int) -> None:
         nonlocal done
+        signals.raise_pending()
         done += 1
         progress.update(done)
 
@@ -814,8 +1123,19 @@ def cmd_emulate(args: argparse.Namespace) -> int:
     from osl_lite.emulator.robot import RobotEmulator
 
     _, scenario_part, _ = _robot_overrides(args.config)
-    scenario = _scenario(args.scenario, scenario_part)
-    start_pose = _robot_start(args, scenario)
+    if args.site is not None:
+        from osl_lite.params import override
+        from osl_lite.sim.site_scenario import scenario_from_site
+
+        site = _site_with_start(args, _read_site(args.site))
+        source = _sim_source(args, site)
+        scenario = override(scenario_from_site(site, source), scenario_part, "scenario.")
+        start_pose = site.start_pose
+    else:
+        if args.source is not None:
+            raise UsageError("--source goes with --site")
+        scenario = _scenario(args.scenario or DEFAULT_ROBOT_SCENARIO, scenario_part)
+        start_pose = _robot_start(args, scenario)
     if args.corrupt_every < 0:
         raise UsageError(f"--corrupt-every must be 0 or positive, got {args.corrupt_every}")
     emulator = RobotEmulator(
@@ -824,6 +1144,8 @@ def cmd_emulate(args: argparse.Namespace) -> int:
         start_pose=start_pose,
         corrupt_every=args.corrupt_every,
         windsonic=args.windsonic,
+        clean_air=args.clean_air,
+        mq3_warming_adc=args.mq3_warming,
     )
     stop = threading.Event()
 
@@ -869,41 +1191,243 @@ def cmd_emulate(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    import logging
+
     from osl_lite.hw.robot_run import StartError, run_robot, summary_line
-    from osl_lite.hw.task import SearchTask
     from osl_lite.hw.transport import PortError
     from osl_lite.outputs import OutputError
-    from osl_lite.trials import controller_config_for
+    from osl_lite.site import KnownSource, controller_config_for_site
 
     _setup_robot_logging()
     controller_part, scenario_part, io_params = _robot_overrides(args.config)
     _check_method(args.method)
-    scenario = _scenario(args.scenario, scenario_part)
-    start_pose = _robot_start(args, scenario)
+    site, where = _robot_site(args, scenario_part)
+    baseline_adc = _baseline_adc(args.baseline_adc, site, where, io_params)
     camera = _camera(args)
-    config = controller_config_for(scenario, controller_part)
+    if camera is None and not isinstance(site.end, KnownSource):
+        logging.getLogger("osl_lite.robot").warning(
+            "%s ends the search by the sensors' rule, which needs a plume box: without "
+            "--camera the search ends at its time limit",
+            where,
+        )
+    config = controller_config_for_site(site, controller_part, baseline_adc)
+    pose = (site.start_pose.x_m, site.start_pose.y_m, site.start_pose.yaw_rad)
+    detector = "" if camera is None else str(camera.detector.path)
+    recorder = _recorder(args, "robot", site, config, start_pose=pose, detector=detector)
+    if recorder is not None and camera is not None:
+        camera.on_detected = recorder.camera_clock_frame
     try:
         summary = run_robot(
             args.opencr,
             args.sensors,
-            SearchTask.from_scenario(scenario),
+            site.search_task(),
             args.method,
             config,
-            start_pose,
+            site.start_pose,
             args.out,
             io_params,
             laser_url=args.laser,
             windsonic_url=args.windsonic,
             camera=camera,
+            hook=recorder,
         )
     except (PortError, StartError) as exc:
         print(f"osl-lite: error: {exc}", file=sys.stderr)
         return 1
     except OutputError as exc:  # refused before any port was opened
         raise UsageError(str(exc)) from None
+    finally:
+        if recorder is not None:  # a run that never started: the live server stops
+            recorder.close(None, "stopped", "the run did not start", fault=True)
     print(summary_line(summary))
     print(f"step log: {summary.log_path}")
+    if recorder is not None and recorder.path is not None:
+        print(f"recording: {recorder.path}")
     return summary.exit_code
+
+
+def _read_site(path: Path):
+    from osl_lite.site import read_site
+
+    return read_site(path)  # a ConfigError: one line naming the key, exit status 2
+
+
+def _site_with_start(args: argparse.Namespace, site):
+    """The site with --start-pose as its start (checked against its walls); --start is a
+    scenario's index, not a site's."""
+    import dataclasses
+
+    from osl_lite.params import ConfigError
+    from osl_lite.site import check_geometry
+
+    if args.start != 0:
+        raise UsageError("--start picks a scenario's start pose: with --site give --start-pose")
+    if args.start_pose is None:
+        return site
+    try:
+        site = dataclasses.replace(site, start_pose=parse_pose(args.start_pose))
+        check_geometry(site)
+    except (ValueError, ConfigError) as exc:  # a ConfigError is a ValueError
+        raise UsageError(f"--start-pose: {exc}") from None
+    return site
+
+
+def _robot_site(args: argparse.Namespace, scenario_part: dict[str, Any]):
+    """(the site, how to name it): --site FILE, or --scenario ID's simulated arena, its
+    baseline the simulated MQ-3's clean-air reading (the emulator's shortcut)."""
+    if args.site is not None:
+        if args.scenario is not None:
+            raise UsageError("give --site FILE or --scenario ID, not both")
+        return _site_with_start(args, _read_site(args.site)), str(args.site)
+    from osl_lite.sim.site_scenario import emulator_site
+
+    scenario = _scenario(args.scenario or DEFAULT_ROBOT_SCENARIO, scenario_part)
+    site = emulator_site(scenario, _robot_start(args, scenario))
+    return site, f"the simulated site of {scenario.id}"
+
+
+def _baseline_adc(override_adc: float | None, site, where: str, io_params) -> float:
+    """The MQ-3's clean-air baseline the run starts from: --baseline-adc, else the site's
+    commissioned one, refused when missing or older than [robot.commissioning] max_age_h."""
+    import datetime as dt
+    import logging
+
+    log = logging.getLogger("osl_lite.robot")
+    if override_adc is not None:
+        log.warning(
+            "MQ-3 clean-air baseline %.1f ADC counts from --baseline-adc, not from %s",
+            override_adc,
+            where,
+        )
+        return override_adc
+    c = _fresh_commissioning(site, where, io_params, dt.datetime.now(dt.UTC))
+    if site.commissioned.devices.opencr.startswith("simulated"):
+        return c.clean_air_adc  # the --scenario shortcut: as the emulator has always run
+    log.info(
+        "MQ-3 clean-air baseline %.1f ADC counts (spread %.2f), commissioned %s (%s)",
+        c.clean_air_adc,
+        c.clean_air_spread_adc,
+        c.time_utc,
+        where,
+    )
+    return c.clean_air_adc
+
+
+def _fresh_commissioning(site, where: str, io_params, now):
+    """The site's [commissioned] table; UsageError when it has none or it is too old."""
+    c = site.commissioned
+    again = "commission the robot (osl-lite commission ... --site FILE) or give --baseline-adc N"
+    if c is None:
+        raise UsageError(f"{where} has no [commissioned] table: {again}")
+    age_h = c.age_s(now) / 3600.0
+    max_h = io_params.commissioning.max_age_h
+    if age_h > max_h:
+        raise UsageError(
+            f"{where}: the MQ-3 baseline was commissioned at {c.time_utc}, {age_h:.1f} h ago, "
+            f"more than [robot.commissioning] max_age_h = {max_h:g} h: {again}"
+        )
+    if age_h < -0.1:
+        raise UsageError(
+            f"{where}: commissioned at {c.time_utc}, after this machine's clock: is the clock "
+            f"set? ({again})"
+        )
+    return c
+
+
+def cmd_commission(args: argparse.Namespace) -> int:
+    from osl_lite.hw.commission import commission
+    from osl_lite.outputs import check_writable_file
+    from osl_lite.site import write_commissioned
+
+    _, _, io_params = _robot_overrides(args.config)
+    _read_site(args.site)  # a wrong site is refused before any port is opened
+    check_writable_file(args.site, "--site")
+    if not (math.isfinite(args.seconds) and 5.0 <= args.seconds <= 3600.0):
+        raise UsageError(f"--seconds {args.seconds:g}: expected seconds in 5..3600")
+    camera = _camera(args)
+    print(f"commissioning for {args.seconds:g} s: keep the robot still and the air clean")
+    report = commission(
+        args.opencr,
+        args.sensors,
+        args.seconds,
+        io_params,
+        laser_url=args.laser,
+        windsonic_url=args.windsonic,
+        camera=camera,
+    )
+    for line in report.lines():
+        print(line)
+    if not report.ok:
+        print(
+            f"osl-lite: error: commissioning failed: nothing written to {args.site}",
+            file=sys.stderr,
+        )
+        return 1
+    write_commissioned(args.site, report.commissioned())
+    print(f"wrote [commissioned] ({report.time_utc}) into {args.site}")
+    return 0
+
+
+def cmd_site(args: argparse.Namespace) -> int:
+    if args.site_action == "check":
+        if args.from_scenario is not None or args.out is not None:
+            raise UsageError("--from-scenario and --out write a site; `check` reads one")
+        return _site_check(args, args.file)
+    if args.from_scenario is None or args.out is None:
+        raise UsageError(
+            "give `osl-lite site --from-scenario ID --out FILE` or `osl-lite site check FILE`"
+        )
+    from osl_lite.outputs import check_writable_file, write_text_atomic
+    from osl_lite.sim.site_scenario import site_from_scenario
+    from osl_lite.site import site_toml
+
+    scenario = _scenario(args.from_scenario, {})
+    _check_start(args.start, scenario)
+    check_writable_file(args.out, "--out")
+    site = site_from_scenario(scenario, args.start)
+    header = f"the site of {scenario.id} (start {args.start}): {scenario.description}"
+    write_text_atomic(args.out, site_toml(site, header))
+    print(f"wrote {args.out}: the site of {scenario.id}, not commissioned")
+    return 0
+
+
+def _site_check(args: argparse.Namespace, path: Path) -> int:
+    import datetime as dt
+
+    from osl_lite.site import KnownSource
+
+    _, _, io_params = _robot_overrides(args.config)
+    site = _read_site(path)
+    x_min, x_max, y_min, y_max = site.walls.bounds_m
+    pose = site.start_pose
+    end = site.end
+    ending = (
+        f"found within {end.radius_m:g} m of ({end.source_xy_m[0]:g}, {end.source_xy_m[1]:g}) m"
+        if isinstance(end, KnownSource)
+        else f"declared by the sensors (odour +{end.odour_margin_adc:g} counts, box "
+        f">= {end.box_width_fraction:g} of the image, for {end.hold_s:g} s)"
+    )
+    print(
+        f"{path}: walls of {len(site.walls.vertices_m)} vertices within x {x_min:g}..{x_max:g}"
+        f", y {y_min:g}..{y_max:g} m, {len(site.obstacles)} obstacles; start ({pose.x_m:g}, "
+        f"{pose.y_m:g}, {pose.yaw_rad:g}); ends {ending} or at {site.time_limit_s:g} s"
+    )
+    if args.commissioned:
+        c = _fresh_commissioning(site, str(path), io_params, dt.datetime.now(dt.UTC))
+        print(f"commissioned at {c.time_utc}: clean air {c.clean_air_adc:g} ADC counts")
+    elif site.commissioned is None:
+        print("not commissioned: osl-lite commission ... --site FILE records the baseline")
+    if args.png is not None:
+        from osl_lite.outputs import check_writable_file
+
+        check_writable_file(args.png, "--png")
+        try:
+            from osl_lite.plot import plot_site
+        except ImportError:
+            print("picture skipped: matplotlib is not installed (pip install .[plot])")
+        else:
+            print(f"picture: {plot_site(site, args.png, title=str(path))}")
+    return 0
 
 
 def _camera(args: argparse.Namespace):
@@ -913,17 +1437,18 @@ def _camera(args: argparse.Namespace):
         if args.detector is not None:
             raise UsageError("--detector needs --camera SOURCE")
         return None
-    from osl_lite.hw.camera import CameraVision
-    from osl_lite.perception.detector import (
-        SHIPPED_MODEL,
-        ModelRefused,
-        PlumeDetector,
-        sidecar_options,
-    )
+    from osl_lite.hw.camera import CameraVision, check_source
+    from osl_lite.inputs import InputError
+    from osl_lite.onnx.models import detector_model
+    from osl_lite.perception.detector import ModelRefused, PlumeDetector, sidecar_options
 
+    try:
+        check_source(args.camera)  # a file must be a regular one: a FIFO would hang OpenCV
+    except InputError as exc:
+        raise UsageError(f"--camera: {exc}") from None
     model = args.detector
     if model is None:
-        model = SHIPPED_MODEL
+        model = detector_model()
         if not model.is_file():
             raise UsageError(
                 f"--camera {args.camera}: no plume detector model at {model} (none is shipped "
@@ -935,10 +1460,49 @@ def _camera(args: argparse.Namespace):
             options["layout"] = args.detector_layout
         if args.detector_resize != "letterbox":
             options["resize"] = args.detector_resize
-        detector = PlumeDetector(model, **options)
+        detector = PlumeDetector(model, max_bytes=args.detector_max_mb << 20, **options)
     except ModelRefused as exc:
         raise UsageError(f"--detector {model}: {exc}") from None
     return CameraVision(args.camera, detector)
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from osl_lite.outputs import check_writable_file, write_json_atomic
+
+    try:
+        from osl_lite.record.reader import NotARecording, read_recording
+        from osl_lite.record.replay import jpeg_detector, replay
+    except ImportError as exc:
+        raise UsageError(f"replay needs the mcap reader ({exc}): pip install 'osl-lite[foxglove]'")
+    if args.method is not None:
+        _check_method(args.method)
+    overrides = _read_config(args.config).controller
+    if args.json:
+        check_writable_file(args.json, "--json")
+    try:
+        recording = read_recording(args.recording)
+    except NotARecording as exc:
+        raise UsageError(str(exc)) from None
+    detect = None
+    if args.detector is not None:
+        from osl_lite.perception.detector import ModelRefused, PlumeDetector, sidecar_options
+
+        try:
+            detector = PlumeDetector(args.detector, **sidecar_options(args.detector))
+        except ModelRefused as exc:
+            raise UsageError(f"--detector {args.detector}: {exc}") from None
+        detect = jpeg_detector(detector, int(recording.metadata.get("plume_class", "0")))
+    try:
+        report = replay(recording, args.method, overrides, detect)
+    except NotARecording as exc:
+        raise UsageError(str(exc)) from None
+    for difference in report.differences:
+        print(difference.line())
+    print(report.summary())
+    if args.json:
+        write_json_atomic(args.json, report.as_json())
+        print(f"wrote {args.json}")
+    return 0
 
 
 def cmd_stop_motors(args: argparse.Namespace) -> int:
@@ -965,6 +1529,9 @@ def cmd_demos(args: argparse.Namespace) -> int:
     from osl_lite.training.demos import record, train_scenarios
 
     check_writable_file(args.out, "--out")
+    repeated = sorted({a for a in args.arenas if args.arenas.count(a) > 1})
+    if repeated:
+        raise UsageError(f"--arenas: {' '.join(repeated)} given twice; each arena once")
     scenarios = train_scenarios(
         args.scenario_version, tuple(args.arenas), args.random_arenas, args.random_arenas_from
     )
@@ -1010,12 +1577,16 @@ COMMANDS = {
     "trials": cmd_trials,
     "experiment": cmd_experiment,
     "sweep": cmd_sweep,
+    "lab-compare": cmd_lab_compare,
     "scenarios": cmd_scenarios,
     "methods": cmd_methods,
     "bench": cmd_bench,
     "plume-stats": cmd_plume_stats,
     "emulate": cmd_emulate,
     "run": cmd_run,
+    "replay": cmd_replay,
+    "commission": cmd_commission,
+    "site": cmd_site,
     "stop-motors": cmd_stop_motors,
     "demos": cmd_demos,
 }
@@ -1030,34 +1601,58 @@ class Interrupted(Exception):
     """Ctrl-C: one line says what was done, exit status 130."""
 
 
+def _loaded_errors(names: tuple[tuple[str, str], ...]) -> tuple[type[Exception], ...]:
+    """The exception classes (module, class) of the modules this command loaded: one of a
+    module never imported cannot have been raised, and importing it only to catch it
+    would load the simulator into the robot's commands (tests/test_imports.py)."""
+    return tuple(
+        getattr(sys.modules[module], name) for module, name in names if module in sys.modules
+    )
+
+
+# Raised by the simulator side only: caught when their modules were loaded.
+USAGE_ERRORS_OF = (("osl_lite.cluster", "ClusterError"),)
+FAILURES_OF = (("osl_lite.trials", "TrialFailed"),)
+
+
 def main(argv: list[str] | None = None) -> int:
-    from osl_lite.cluster import ClusterError
+    from osl_lite.inputs import InputError
     from osl_lite.outputs import OutputError
     from osl_lite.params import ConfigError
     from osl_lite.policy.contract import ContractError
-    from osl_lite.trials import TrialFailed
 
+    previous = signals.handlers()
+    signals.install()  # SIGTERM ends a command as Ctrl-C does, with 143
     try:
         try:
             args = build_parser().parse_args(argv)
         except SystemExit as exc:  # --help printed its text
             return exc.code if isinstance(exc.code, int) else EXIT_USAGE
         return COMMANDS[args.command](args)
-    except (UsageError, ConfigError, OutputError, ContractError, ClusterError) as exc:
+    except (UsageError, ConfigError, OutputError, ContractError, InputError) as exc:
         print(f"osl-lite: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
-    except TrialFailed as exc:
-        print(f"osl-lite: error: {_one_line(exc)}", file=sys.stderr)
-        return EXIT_FAILED
     except Interrupted as exc:
+        signals.delivered()
         print(f"osl-lite: {exc}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return signals.exit_status()
     except KeyboardInterrupt:
+        signals.delivered()
         print("osl-lite: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return signals.exit_status()
     except BrokenPipeError:  # output piped into `head` and closed: not an error of ours
         sys.stderr.close()
         return 0
+    except Exception as exc:
+        if isinstance(exc, _loaded_errors(USAGE_ERRORS_OF)):
+            print(f"osl-lite: error: {_one_line(exc)}", file=sys.stderr)
+            return EXIT_USAGE
+        if isinstance(exc, _loaded_errors(FAILURES_OF)):
+            print(f"osl-lite: error: {_one_line(exc)}", file=sys.stderr)
+            return EXIT_FAILED
+        raise
+    finally:
+        signals.restore(previous)
 
 
 if __name__ == "__main__":

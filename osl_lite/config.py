@@ -11,16 +11,22 @@ and MOX notes), [MAPIR] MAPIRlab's public port of the likelihood.
 
 from __future__ import annotations
 
+import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from osl_lite.inputs import InputError, read_bytes
 from osl_lite.params import ConfigError, Params, key_text, override, param
 from osl_lite.robot_geometry import DISC_RADIUS_M, WHEEL_SEPARATION_M
 
 # Odour detectors by `threshold.kind`: baseline-and-noise (section 3.1) or exponential average.
-THRESHOLD_KINDS: tuple[str, ...] = ("baseline-noise", "ema")
+THRESHOLD_KINDS: tuple[str, ...] = ("baseline-noise", "ema", "fixed")
+# Obstacle-avoid by `obstacle.avoid`: 001's Algorithm 1, or the lab's turn on the spot.
+AVOID_KINDS: tuple[str, ...] = ("algorithm-1", "turn-in-place")
+# How the source is declared (Declare.rule): near a known source, or by the sensors.
+DECLARE_RULES: tuple[str, ...] = ("known-source", "sensors")
 
 
 @dataclass(frozen=True)
@@ -44,6 +50,9 @@ class Motion(Params):
     avoid_turn_radps: float = param(0.5, "rad/s", 0.0, 1.82, "[001] Algorithm 1")
     avoid_reverse_mps: float = param(0.08, "m/s", 0.0, 0.26, "[G] 001 says 0.5, above the limit")
     vision_turn_radps: float = param(0.5, "rad/s", 0.0, 1.82, "[001] equation 2")
+    # psi_c = phi + crosswind_offset_deg (001 eq. 1: +90); the lab's code heads the other way
+    # across the wind (its vision-only runs cross upward: docs/lab.md)
+    crosswind_offset_deg: float = param(90.0, "deg", -180.0, 180.0, "[001] eq. 1; [lab] -90")
     # The moth and bayes methods (000's experts) drive at the speed of the 000 lab.
     trace_cruise_mps: float = param(0.15, "m/s", 0.0, 0.26, "[P] reference 8: 0.15 m/s")
     # Above this heading error the 000 experts turn on the spot instead of arcing (a
@@ -68,6 +77,7 @@ class Threshold(Params):
     )
     kind: str = param("baseline-noise", "", None, None, "[G] section 3.1; 'ema' = section 8")
     ema_weight: float = param(0.5, "", 0.0, 0.99, "[S] Chen & Huang 2020 k, section 8")
+    fixed_adc: float = param(500.0, "ADC counts", 0.0, 1023.0, "[lab] kind 'fixed': chmThr")
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -98,6 +108,25 @@ class Obstacle(Params):
     # Turn one way per blockage (the lab rotates "until clear"); false = Algorithm 1 re-reads
     # the beams on every scan and can flip-flop in front of a box face.
     latch_turn: bool = param(True, "", None, None, "[lab] rotate until the front is clear")
+    # The lab's controller (turtlebot_fusion_nav3.py) reads two more beams, +-22.5 deg, for
+    # the flag, and avoids by turning on the spot (docs/lab.md). 0 m = that pair never does.
+    guard_narrow_deg: float = param(22.5, "deg", 0.0, 90.0, "[lab] scan indices 15, 225")
+    guard_narrow_m: float = param(0.0, "m", 0.0, 8.0, "[lab] 1.0: ranges[15]/[225] < 1.0")
+    # The LDS driver reports a beam without a return as 0 m, and the lab's code compares it
+    # as a range: false = no return is nothing seen (+inf), true = it reads 0 m.
+    no_return_reads_zero: bool = param(False, "", None, None, "[lab] raw ranges compared")
+    avoid: str = param("algorithm-1", "", None, None, "algorithm-1 [001] or turn-in-place [lab]")
+    # turn-in-place: turn at motion.avoid_turn_radps toward the clearer of +-turn_beam_deg,
+    # until the front reads more than clear_front_m and both turn beams more than clear_turn_m
+    turn_beam_deg: float = param(37.5, "deg", 0.0, 90.0, "[lab] scan indices 25, 215")
+    clear_front_m: float = param(0.8, "m", 0.0, 8.0, "[lab] ranges[0] > 0.8")
+    clear_turn_m: float = param(0.6, "m", 0.0, 8.0, "[lab] ranges[25], ranges[215] > 0.6")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.avoid not in AVOID_KINDS:
+            valid = ", ".join(AVOID_KINDS)
+            raise ConfigError(f"avoid = {self.avoid!r} is not an avoid kind: valid are {valid}")
 
 
 @dataclass(frozen=True)
@@ -105,16 +134,35 @@ class Detection(Params):
     """How long a detection stays valid after the sample that made it."""
 
     vision_hold_s: float = param(1.0, "s", 0.0, 30.0, "[001] one processed frame per 30 at 30 fps")
+    # The lab's controller never clears its plume box: once seen, vision for the whole run.
+    vision_hold_run: bool = param(False, "", None, None, "[lab] the last box is kept")
     odour_hold_s: float = param(1.0, "s", 0.0, 30.0, "[G] bridges dips between MOX samples")
 
 
 @dataclass(frozen=True)
 class Declare(Params):
-    """Source declaration by proximity to a known source, as 001 scores a run (benchmarking)."""
+    """How the controller declares the source. rule "known-source": by proximity to a known
+    source, as 001 scores a run (benchmarking); rule "sensors": when, for hold_s without a
+    break, the MQ-3 reads odour_margin_adc above threshold.clean_air_adc and the plume box
+    is at least box_width_fraction of the image wide (a site's [end], osl_lite/site.py)."""
 
     source_x_m: float | None = param(None, "m", -1e3, 1e3, "scenario")
     source_y_m: float | None = param(None, "m", -1e3, 1e3, "scenario")
     radius_m: float = param(0.9, "m", 0.0, 10.0, "[001] section 3.6")
+    rule: str = param("known-source", "", None, None, "site [end] rule")
+    odour_margin_adc: float = param(
+        100.0, "ADC counts", 1.0, 1023.0, "[G] 10 % of full scale; tests/test_site.py"
+    )
+    box_width_fraction: float = param(
+        0.4, "", 0.05, 1.0, "[G] the plume fills the view; tests/test_site.py"
+    )
+    hold_s: float = param(0.5, "s", 0.0, 60.0, "[G] 5 steps at 10 Hz; tests/test_site.py")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.rule not in DECLARE_RULES:
+            valid = ", ".join(DECLARE_RULES)
+            raise ConfigError(f"rule = {self.rule!r} is not a declaration rule: valid are {valid}")
 
 
 @dataclass(frozen=True)
@@ -246,36 +294,32 @@ class ConfigFile:
     robot: dict[str, Any] = field(default_factory=dict)
 
 
-def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file; any reason it cannot be read is a ConfigError with the reason."""
-    try:
-        with open(path, "rb") as handle:
-            raw = handle.read(MAX_CONFIG_BYTES + 1)
-    except FileNotFoundError:
-        raise ConfigError(f"config file not found: {path}") from None
-    except IsADirectoryError:
-        raise ConfigError(f"config file {path} is a directory, expected a TOML file") from None
-    except PermissionError:
-        raise ConfigError(f"cannot read config file {path}: permission denied") from None
-    except OSError as exc:
-        raise ConfigError(f"cannot read config file {path}: {exc.strerror or exc}") from None
-    if len(raw) > MAX_CONFIG_BYTES:
-        raise ConfigError(f"config file {path} is over {MAX_CONFIG_BYTES} bytes: not a TOML config")
+def read_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
+    """Read a TOML file; any reason it cannot be read is a ConfigError with the reason
+    (`what` names the file in it: "config file", "site file")."""
+    if not os.path.lexists(path):
+        raise ConfigError(f"{what} not found: {path}")
+    if os.path.isdir(path):
+        raise ConfigError(f"{what} {path} is a directory, expected a TOML file")
+    try:  # a regular file (a FIFO is never opened), at most MAX_CONFIG_BYTES
+        raw = read_bytes(path, f"TOML {what}", MAX_CONFIG_BYTES)
+    except InputError as exc:
+        raise ConfigError(str(exc)) from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(
-            f"config file {path} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
+            f"{what} {path} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
             f"{exc.start}): TOML files are UTF-8"
         ) from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config file {path} is not valid TOML: {exc}") from None
+        raise ConfigError(f"{what} {path} is not valid TOML: {exc}") from None
     except RecursionError:
-        raise ConfigError(f"config file {path} nests arrays or tables too deeply") from None
+        raise ConfigError(f"{what} {path} nests arrays or tables too deeply") from None
     except ValueError as exc:  # an integer of more digits than Python converts (4300)
-        raise ConfigError(f"config file {path} is not a usable TOML file: {exc}") from None
+        raise ConfigError(f"{what} {path} is not a usable TOML file: {exc}") from None
 
 
 def split_config(data: dict[str, Any]) -> ConfigFile:

@@ -51,6 +51,12 @@ class Controller:
         memory = getattr(self._planner, "memory", None)
         self._perception = Perception(config, expert_senses=row.expert_senses, memory=memory)
 
+    @property
+    def planner(self):
+        """The method's planner (None for a table-only method); read it, never step it
+        (the recorder reads the Bayesian map from it)."""
+        return self._planner
+
     def reset(self) -> None:
         """Forget everything sensed: as freshly built."""
         self._perception.reset()

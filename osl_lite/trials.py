@@ -33,17 +33,19 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
-from osl_lite import behaviours
+from osl_lite import behaviours, signals
 from osl_lite.arbiter import BEHAVIOURS
 from osl_lite.config import ControllerConfig, Motion
 from osl_lite.controller import Controller
 from osl_lite.loop import SimBackend, run_loop
 from osl_lite.methods import METHOD_TABLES
+from osl_lite.outputs import check_destination
 from osl_lite.params import ConfigError, override
 from osl_lite.sim.env import OUTCOMES, OslEnv
 from osl_lite.sim.scenarios import Scenario, get_scenario
 from osl_lite.sim.sensors import clean_air_adc_counts
 from osl_lite.sim.shortest_path import shortest_path_m
+from osl_lite.sim_options import MAX_TRIALS
 from osl_lite.steplog import StepLog
 
 # 001's navigation rows, which drive at motion.cruise_mps
@@ -52,7 +54,7 @@ FUSION_NAVIGATION_ACTS = (behaviours.vision, behaviours.olfaction, behaviours.cr
 # 100,000 searches of at most 200 s are at most 19 core-hours at the bench's 293x real
 # time (README, Benchmarks) and 15 MB of per-trial rows in the JSON (151 bytes a trial);
 # a larger study is several runs with other --seed values.
-MAX_TRIALS = 100_000
+WAIT_CHECK_S = 0.25  # [s] the worker pool looks for a pending signal this often
 
 
 class TrialFailed(RuntimeError):
@@ -133,13 +135,17 @@ def run_trial(
     start_index: int,
     log_path: str | None = None,
     log_factory: Callable[[str], Any] = StepLog,
+    watch: Callable[[OslEnv, Controller], Any] | None = None,
 ) -> tuple[TrialResult, Any]:
     """One search; returns its result and the loop report. `log_factory(path)` makes the
     step log (anything with write(decision, step_us) and close(): the StepLog CSV, or the
-    demonstration recorder of training/demos.py)."""
+    demonstration recorder of training/demos.py). `watch(env, controller)`, when given,
+    returns the controller the loop steps (the recorder's, osl_lite/record/sim.py)."""
     env = OslEnv(scenario)
-    backend = SimBackend(env, seed=seed, start_index=start_index)
     controller = Controller(config, method)
+    if watch is not None:  # before the reset: it sees the episode's first camera frame
+        controller = watch(env, controller)
+    backend = SimBackend(env, seed=seed, start_index=start_index)
     log = log_factory(log_path) if log_path else None
     report = run_loop(controller, backend, log=log)
     result = TrialResult(
@@ -172,14 +178,16 @@ def run_trial_logged(
     start: int,
     log_path: Path | None,
     log_factory: Callable[[str], Any] = StepLog,
+    watch: Callable[[OslEnv, Controller], Any] | None = None,
 ) -> tuple[TrialResult, Any]:
     """`run_trial`, its step log (if any) written under a temporary name in the same
     folder and renamed to `log_path` when whole."""
     if log_path is None:
-        return run_trial(scenario, method, config, seed, start)
+        return run_trial(scenario, method, config, seed, start, watch=watch)
     partial = log_path.with_name(f".{log_path.name}.{os.getpid()}.tmp")
     try:
-        outcome = run_trial(scenario, method, config, seed, start, str(partial), log_factory)
+        outcome = run_trial(scenario, method, config, seed, start, str(partial), log_factory, watch)
+        check_destination(log_path, "--logs")  # never renamed over a device or a FIFO
         os.replace(partial, log_path)
     finally:
         partial.unlink(missing_ok=True)
@@ -320,7 +328,9 @@ def _run_in_workers(
                 busy.add(conn)
             if not busy:
                 break
-            for conn in multiprocessing.connection.wait(list(busy)):
+            ready = multiprocessing.connection.wait(list(busy), timeout=WAIT_CHECK_S)
+            signals.raise_pending()  # a signal whose first raise was dropped (at a fork)
+            for conn in ready:
                 try:
                     index, result, error = conn.recv()
                 except EOFError:
@@ -351,6 +361,7 @@ def _run_in_workers(
 def _worker_main(conn: Any, setup: tuple) -> None:
     """A trial worker: jobs in, (index, result, error line) out, until None."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler: a kill ends it
     scenario, method, config, logs_dir, log_factory = setup
     while (job := conn.recv()) is not None:
         index, seed, start = job

@@ -17,6 +17,7 @@ from osl_lite.perception.memory import MEMORY_NAMES
 from osl_lite.perception.percept import Percept
 from osl_lite.planners.learned import PolicyPlanner
 from osl_lite.policy.contract import ContractError
+from osl_lite.policy.provenance import read_provenance
 from osl_lite.policy.runtime import PolicyModel, models_dir
 from osl_lite.policy.state import STATE_NAMES, StateFunction
 from osl_lite.policy.window import StateWindow, trial_windows
@@ -172,7 +173,7 @@ def test_onnx_agrees_with_torch_to_1e_5(name, load_tool):
     train = load_tool("train_policy")
     path = models_dir() / f"{name}.onnx"
     model = PolicyModel.load(path)
-    training = model.sidecar["training"]
+    training = read_provenance(path)["training"]
     net = train.build_model(
         torch,
         model.sidecar["architecture"],
@@ -211,7 +212,7 @@ def test_a_tiny_seeded_training_run_lowers_its_loss(tmp_path, load_tool):
     out = tmp_path / "fnn-tiny.onnx"
     argv = ["--dataset", str(dataset), "--arch", "fnn", "--out", str(out), "--epochs", "4"]
     assert train.main([*argv, "--hidden", "16", "--layers", "2"]) == 0
-    training = json.loads(out.with_suffix(".json").read_text())["training"]
+    training = read_provenance(out)["training"]
     losses = training["train_mse_by_epoch"]
     assert len(losses) == 4 and losses[-1] < losses[0]
     PolicyModel.load(out)  # what it exported passes the contract
@@ -219,7 +220,7 @@ def test_a_tiny_seeded_training_run_lowers_its_loss(tmp_path, load_tool):
     mirrored = tmp_path / "fnn-mirrored.onnx"
     argv = ["--dataset", str(dataset), "--arch", "fnn", "--out", str(mirrored), "--epochs", "1"]
     assert train.main([*argv, "--hidden", "16", "--layers", "2", "--mirror"]) == 0
-    with_mirrors = json.loads(mirrored.with_suffix(".json").read_text())["training"]
+    with_mirrors = read_provenance(mirrored)["training"]
     plain, more = training["samples_train_val_test"], with_mirrors["samples_train_val_test"]
     assert more[1:] == plain[1:]  # validation and test are not reflected
     assert 3 * plain[0] < more[0] < 4 * plain[0] and with_mirrors["augmentation"]
@@ -227,7 +228,7 @@ def test_a_tiny_seeded_training_run_lowers_its_loss(tmp_path, load_tool):
     shifted = tmp_path / "fnn-shifted.onnx"
     argv = ["--dataset", str(dataset), "--arch", "fnn", "--out", str(shifted), "--epochs", "2"]
     assert train.main([*argv, "--hidden", "16", "--layers", "2", "--shift-m", "1.5"]) == 0
-    with_shift = json.loads(shifted.with_suffix(".json").read_text())["training"]
+    with_shift = read_provenance(shifted)["training"]
     assert with_shift["translation_m"] == 1.5
     assert with_shift["samples_train_val_test"] == plain
     assert with_shift["train_mse_by_epoch"] != training["train_mse_by_epoch"][:2]
@@ -270,7 +271,10 @@ def _edit_sidecar(path: Path, edit) -> None:
         (lambda d: d["input"].update(shape=[1, 9]), "input shape is [1, 9]"),
         (lambda d: d["output"].update(dtype="float64"), "output dtype is 'float64'"),
         (lambda d: d["normalisation"]["state_std"].pop(), "state_std must be 8 finite"),
-        (lambda d: d["normalisation"]["command_std"].__setitem__(0, 0.0), "must be > 0"),
+        (
+            lambda d: d["normalisation"]["command_std"].__setitem__(0, 0.0),
+            "must be in [1e-06, 1e+06]",
+        ),
         (
             lambda d: d["input"].update(name="obs"),
             "the model's inputs are ['state'], the sidecar's ['obs']",
@@ -347,7 +351,7 @@ def test_a_model_with_a_non_standard_domain_is_refused(tmp_path):
 
     nodes = [helper.make_node("EfficientNMS_TRT", ["state"], ["command"], domain="TRT")]
     path = _bad_model(tmp_path, "trt", nodes, opset_domains=(("", 17), ("TRT", 1)))
-    with pytest.raises(ContractError, match="non-standard op domain 'TRT'"):
+    with pytest.raises(ContractError, match="TensorRT plugin"):
         PolicyModel.load(path)
 
 
@@ -391,12 +395,12 @@ def test_a_file_that_is_not_onnx_is_refused(model_copy):
 
 def test_the_op_reader_lists_what_onnx_lists():
     onnx = pytest.importorskip("onnx")
-    from osl_lite.policy.onnx_ops import read_ops
+    from osl_lite.onnx.wire import read_model
 
     for name in MODELS:
         path = models_dir() / f"{name}.onnx"
         proto = onnx.load(str(path))
-        ops = read_ops(path.read_bytes())
+        ops = read_model(path.read_bytes())
         assert ops.nodes == tuple((n.domain, n.op_type) for n in proto.graph.node)
 
 

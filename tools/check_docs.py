@@ -22,7 +22,8 @@ the results would write now. Besides, it checks:
   `--method` or experiment name is one that exists;
 - README.md shows the two set-up commands exactly, and .ci/run runs the test command's steps;
 - every ```toml block is a valid `--config` file (the CLI's own loaders), or, with a
-  [sweep] table, a valid sweep grid file, every cell checked (osl_lite/sweep/grid.py);
+  [sweep] table, a valid sweep grid file, every cell checked (osl_lite/sweep/grid.py), or,
+  with `walls`, a valid site file (osl_lite/site.py);
 - every backticked `controller.*`, `robot.*` or `scenario.*` key is one a --config file
   may set;
 - every "`a` and `b` columns" names columns of the step log (`osl_lite.steplog.COLUMNS`).
@@ -117,6 +118,10 @@ def _usage(parser: argparse.ArgumentParser) -> str:
     parts = []
     for action in parser._actions:
         if isinstance(action, argparse._HelpAction):
+            continue
+        if isinstance(action, argparse._SubParsersAction):  # `osl-lite site check FILE ...`
+            nested = [f"{name} {_usage(sub)}".strip() for name, sub in action.choices.items()]
+            parts.append(f"[{' | '.join(nested)}]")
             continue
         if not action.option_strings:
             parts.append(f"[{action.dest}]" if action.nargs == "?" else action.dest)
@@ -246,22 +251,77 @@ def arena_patchiness() -> str:
 
 
 def results_by_plume() -> str:
-    """001 Table 3: the paper, ours on the -v1 wind and ours on the -v2 meander."""
+    """001 Table 3: the paper, the lab's own one-fan runs, and ours on -v1, -v2 and -v3."""
     from osl_lite.experiments import FUSION_TABLE3
 
     v1 = _cells("results/fusion-table3.json")
     v2 = _cells("results/v2/fusion-table3.json")
+    v3 = _cells("results/v3/fusion-table3.json")
+    lab_runs = {c["method"]: c["lab"] for c in _load(LAB_COMPARE)["cells"]}
     lines = [
-        "| Airflow | Method | paper: success, mean time | ours, -v1 wind | ours, -v2 meander |",
-        "|---|---|---|---|---|",
+        "| Airflow | Method | paper: success, mean time | the lab's runs, one fan, 120 s "
+        "| ours, -v1 wind | ours, -v2 meander | ours, -v3 the lab's arena |",
+        "|---|---|---|---|---|---|---|",
     ]
     for cell in FUSION_TABLE3.cells:
         paper = FUSION_TABLE3.paper[cell]
-        a, b = v1[cell], v2[(cell[0].removesuffix("-v1") + "-v2", cell[1])]
+        base = cell[0].removesuffix("-v1")
+        a, b, c = v1[cell], v2[(base + "-v2", cell[1])], v3[(base + "-v3", cell[1])]
+        lab = lab_runs.get(cell[1]) if "laminar" in cell[0] else None
+        lab_text = (
+            "held back"
+            if lab is None
+            else f"{lab['successes']}/{lab['runs']}, {lab['mean_time_s']:.1f} s"
+        )
         lines.append(
             f"| {_airflow(cell[0])} | {cell[1]} | {paper.successes}/{paper.trials}, "
-            f"{paper.mean_time_s:.1f} s | {_pct(a)}, {a['mean_time_s']:.1f} s "
-            f"| {_pct(b)}, {b['mean_time_s']:.1f} s |"
+            f"{paper.mean_time_s:.1f} s | {lab_text} | {_pct(a)}, {a['mean_time_s']:.1f} s "
+            f"| {_pct(b)}, {b['mean_time_s']:.1f} s | {_pct(c)}, {c['mean_time_s']:.1f} s |"
+        )
+    return "\n".join(lines)
+
+
+LAB_COMPARE = "results/v3/lab-compare-one-fan.json"
+# issue 21's targets on the one-fan runs: success within 0.15, mean time within 15 %,
+# fusion's shares within 10 points, occupancy overlap at least 0.55
+LAB_TARGETS = {"success": 0.15, "time": 0.15, "share_points": 10, "overlap": 0.55}
+
+
+def lab_compare_table() -> str:
+    """`osl-lite lab-compare` on the one-fan runs, -v3 and the lab's profile, per cell."""
+    data = _load(LAB_COMPARE)
+    lines = [
+        "| method | success, lab | sim | mean time [s], lab | sim | mean path [m], lab | sim "
+        "| shares V / A / O / C [%], lab | sim | occupancy overlap | lab's two halves "
+        "| targets met |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    names = ("vision", "obstacle-avoid", "olfaction", "crosswind")
+
+    def shares(side: dict) -> str:
+        return " / ".join(f"{100 * side['behaviour_shares'].get(n, 0.0):.0f}" for n in names)
+
+    for cell in data["cells"]:
+        lab, sim = cell["lab"], cell["sim"]
+        met = [
+            abs(sim["success_rate"] - lab["success_rate"]) <= LAB_TARGETS["success"],
+            abs(sim["mean_time_s"] / lab["mean_time_s"] - 1.0) <= LAB_TARGETS["time"],
+            cell["occupancy_overlap"] >= LAB_TARGETS["overlap"],
+        ]
+        if cell["method"] == "fusion":
+            met.append(
+                all(
+                    abs(sim["behaviour_shares"].get(n, 0.0) - lab["behaviour_shares"].get(n, 0.0))
+                    <= LAB_TARGETS["share_points"] / 100
+                    for n in names
+                )
+            )
+        lines.append(
+            f"| {cell['method']} | {lab['successes']}/{lab['runs']} "
+            f"| {sim['successes']}/{sim['runs']} | {lab['mean_time_s']:.1f} "
+            f"| {sim['mean_time_s']:.1f} | {lab['mean_path_m']:.2f} | {sim['mean_path_m']:.2f} "
+            f"| {shares(lab)} | {shares(sim)} | {cell['occupancy_overlap']:.2f} "
+            f"| {cell['lab_halves_overlap']:.2f} | {sum(met)} of {len(met)} |"
         )
     return "\n".join(lines)
 
@@ -875,6 +935,7 @@ GENERATORS: dict[tuple[str, str], Callable[[], str]] = {
     ("README.md", "results-by-plume"): results_by_plume,
     ("README.md", "trace-by-plume"): trace_by_plume,
     ("docs/results.md", "trace-table2-v2"): lambda: trace_table2("results/v2", 2),
+    ("docs/lab.md", "lab-compare-one-fan"): lab_compare_table,
     ("docs/results.md", "trace-unseen-v2"): lambda: trace_unseen(
         "results/v2/trace-unseen-100.json", 2
     ),
@@ -1155,6 +1216,12 @@ def _check_commands(
         parser = subcommands[name]
         options = {s for a in parser._actions for s in a.option_strings}
         tokens = rest.split()
+        for action in parser._actions:  # a nested action (`osl-lite site check`): its options
+            if isinstance(action, argparse._SubParsersAction):
+                for word in tokens:
+                    nested = action.choices.get(word.lstrip("["))
+                    if nested is not None:
+                        options |= {s for a in nested._actions for s in a.option_strings}
         for i, token in enumerate(tokens):
             option = re.match(r"\[?(--?[a-z][\w-]*)", token)
             if option and option.group(1) not in options:
@@ -1175,6 +1242,7 @@ def check_toml_blocks(problems: list[str]) -> None:
     from osl_lite.config import ConfigError, load_controller_config, split_sections
     from osl_lite.hw.params import RobotIoParams
     from osl_lite.params import override
+    from osl_lite.site import site_from_dict
     from osl_lite.sweep.grid import check_cells, parse_grid
     from osl_lite.trials import resolve_scenario
 
@@ -1193,6 +1261,10 @@ def check_toml_blocks(problems: list[str]) -> None:
                         check_cells(parse_grid(data))
                         block = None
                         continue
+                    if "walls" in data:  # a site file (osl_lite/site.py)
+                        site_from_dict(data)
+                        block = None
+                        continue
                     robot = data.pop("robot", {})
                     controller, scenario = split_sections(data)
                     load_controller_config(controller)
@@ -1209,11 +1281,11 @@ def check_toml_blocks(problems: list[str]) -> None:
 SETUP_COMMANDS = (
     "python3 -m venv .venv && .venv/bin/pip install -e '.[plot]' && "
     ".venv/bin/osl-lite sim --scenario fusion-turbulent-v1 --method fusion --seed 0",
-    "python3 -m venv .venv && .venv/bin/pip install -e '.[test,plot,lint,gym,cluster]' && "
+    "python3 -m venv .venv && .venv/bin/pip install -e '.[test,plot,lint,gym,cluster,foxglove]' && "
     ".venv/bin/ruff check . && .venv/bin/ruff format --check . && .venv/bin/python -m pytest",
 )
 CI_STEPS = (
-    "pip install --quiet -e '.[test,plot,lint,gym,cluster]'",
+    "pip install --quiet -e '.[test,plot,lint,gym,cluster,foxglove]'",
     "ruff check .",
     "ruff format --check .",
     "python -m pytest",

@@ -4,7 +4,8 @@
   heading control, robot limits; vision inference excluded, it runs in its own thread
   on the robot) over every step of simulated fusion searches: p50, p99, max.
 - sim_realtime_factor: simulated seconds per wall second for fusion trials on one core,
-  the whole loop included (simulator physics, sensors, controller).
+  the whole loop included (simulator physics, sensors, controller); sim_realtime_factor_v3
+  the same trials on the lab's polygon arena (fusion-turbulent-v3), in the same run.
 
 - policy: the learned policies' query time through onnxruntime (fnn_us, lstm_us) and as
   a plain numpy forward pass (numpy_fnn_us, numpy_lstm_us), batch 1, and one step of
@@ -15,6 +16,9 @@
 - detector: detect_ms (p50, p99) of the shipped plume detector, and of a YOLOv8n-sized
   graph with random weights at 320 and 640, each at 1 and 2 threads, pre- and
   post-processing included (bench/detector.py).
+- record: record_step_us (p50, p99: one step's recording, no camera), the MCAP bytes per
+  minute of a simulated run with and without camera frames, and the steps and overruns
+  of a recorded real-time emulator search (bench/record.py; the foxglove extra).
 
 These are measurements of this machine, never asserted in a test. `run_benchmarks`
 names each group of figures (`BENCH_GROUPS`, in order) as it starts measuring it.
@@ -35,12 +39,22 @@ from osl_lite.sim.env import OslEnv
 from osl_lite.sim.scenarios import get_scenario
 from osl_lite.trials import controller_config_for
 
-BENCH_SCENARIO = "fusion-turbulent-v2"  # the meandering wind (issue 9: factor >= 100)
+BENCH_SCENARIO = "fusion-turbulent-v2"  # the meandering wind (factor >= 100)
+BENCH_SCENARIO_V3 = "fusion-turbulent-v3"  # the lab's polygon arena (docs/lab.md)
 BENCH_SEEDS = (0, 1, 2, 3, 4)  # one trial from each start pose
 
 
 def bench_fusion_trials() -> dict:
-    scenario = get_scenario(BENCH_SCENARIO)
+    """The figures of `_fusion_trials` on BENCH_SCENARIO, and the factor on -v3 beside it."""
+    results = _fusion_trials(BENCH_SCENARIO)
+    v3 = _fusion_trials(BENCH_SCENARIO_V3)
+    results["sim_realtime_factor_v3"] = v3["sim_realtime_factor"]
+    results["sim_trials_v3"] = v3["sim_trials"]
+    return results
+
+
+def _fusion_trials(scenario_id: str) -> dict:
+    scenario = get_scenario(scenario_id)
     config = controller_config_for(scenario, {})
     step_ns: list[int] = []
     simulated_s = 0.0
@@ -60,7 +74,7 @@ def bench_fusion_trials() -> dict:
         "controller_step_us": percentiles_us(step_ns),
         "sim_realtime_factor": round(simulated_s / wall_s, 1),
         "sim_trials": {
-            "scenario": BENCH_SCENARIO,
+            "scenario": scenario_id,
             "method": "fusion",
             "seeds": list(BENCH_SEEDS),
             "simulated_s": round(simulated_s, 1),
@@ -93,6 +107,7 @@ BENCH_GROUPS: tuple[str, ...] = (
     "plume.step_us, plume.field_ms",
     "policy.fnn_us, policy.lstm_us, policy.numpy_fnn_us, policy.numpy_lstm_us, policy.memory_us",
     "detector",
+    "record",
 )
 
 
@@ -102,6 +117,7 @@ def run_benchmarks(announce: Callable[[str], None] = lambda name: None) -> dict:
     from osl_lite.bench.planners import bench_planners
     from osl_lite.bench.plume import bench_plume
     from osl_lite.bench.policy import POLICY_QUERIES, bench_policy
+    from osl_lite.bench.record import bench_record
     from osl_lite.bench.serial import LATENCY_SEARCH_S, bench_serial
 
     results: dict[str, Any] = {
@@ -129,6 +145,10 @@ def run_benchmarks(announce: Callable[[str], None] = lambda name: None) -> dict:
     results["policy"] = bench_policy()
     announce("detector (the shipped plume detector, a YOLOv8n-sized graph at 320 and 640)")
     results["detector"] = bench_detector()
+    announce(
+        "record (record_step_us, run.mcap bytes per minute, a recorded emulator search's overruns)"
+    )
+    results["record"] = bench_record()
     return results
 
 

@@ -8,12 +8,20 @@ False is "nothing happening": no source near, no obstacle, no plume seen, no odo
 
 | fact (Percept) | True when                                                          |
 |----------------|--------------------------------------------------------------------|
-| at_source      | declare.source is set and |pose - source| <= declare.radius_m      |
+| at_source      | declare.source is set and |pose - source| <= declare.radius_m;     |
+|                | with declare.rule "sensors" instead: for declare.hold_s without a  |
+|                | break, mq3 >= clean_air_adc + odour_margin_adc and a plume box     |
+|                | (within vision_hold_s) at least box_width_fraction of the image    |
 | obstacle_near  | any of the five beams of the latest scan < obstacle.threshold_m    |
 |                | (front read over ±front_halfwidth_deg, the others ±beam_halfwidth) |
+|                | or the ±guard_narrow_deg pair < guard_narrow_m; with avoid         |
+|                | turn-in-place (the lab's controller) it is raised by those and     |
+|                | held until the front > clear_front_m and the ±turn_beam_deg pair   |
+|                | > clear_turn_m, and never while they are clear                     |
 | obstacle_close | the front < obstacle.threshold_m, or the diagonals or sides closer |
 |                | than obstacle.close_diagonal_m / close_side_m (fusion-bayes's row) |
-| plume_visible  | a box was seen and now - its capture time <= vision_hold_s         |
+| plume_visible  | a box was seen and now - its capture time <= vision_hold_s (or at  |
+|                | all, with detection.vision_hold_run: the lab keeps its last box)   |
 | odour_detected | now - last odour hit <= odour_hold_s (a hit this step counts)      |
 | path_blocked   | (expert senses) the robot's own path ahead meets a laser return    |
 |                | (path_guard.py; the experts' clear-path row)                       |
@@ -71,6 +79,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from osl_lite.config import ControllerConfig
+from osl_lite.params import ConfigError
 from osl_lite.perception.bout import BoutDetector, slope_noise_cps
 from osl_lite.perception.ground_wind import GroundWind
 from osl_lite.perception.lidar import NO_RETURNS, BeamReader, Beams
@@ -160,6 +169,8 @@ class Percept:
     obstacle_threshold_m: float  # the thr that made obstacle_near, for Algorithm 1
     turn_beams_m: Beams  # the beams Algorithm 1 chooses its turn from (see module doc)
     obstacle_close: bool = False  # nearer than obstacle_near's side distances (module doc)
+    # obstacle.avoid turn-in-place: the way the lab's avoid turns (None: Algorithm 1 decides)
+    avoid_turn_left: bool | None = None
     # the expert senses (module docstring); "nothing sensed" for the other methods
     path_blocked: bool = False
     path_turn_left: bool = False
@@ -224,9 +235,19 @@ class Perception:
         memory: MemoryParams | None = None,
     ) -> None:
         self._detector = make_detector(config.threshold)
+        obstacle = config.obstacle
         self._beam_reader = BeamReader(
-            config.obstacle.beam_halfwidth_deg, config.obstacle.front_halfwidth_deg
+            obstacle.beam_halfwidth_deg,
+            obstacle.front_halfwidth_deg,
+            obstacle.guard_narrow_deg,
+            obstacle.turn_beam_deg,
+            obstacle.no_return_reads_zero,
         )
+        self._guard_narrow_m = obstacle.guard_narrow_m
+        self._turn_in_place = obstacle.avoid == "turn-in-place"
+        self._clear_front_m = obstacle.clear_front_m
+        self._clear_turn_m = obstacle.clear_turn_m
+        self._vision_hold_run = config.detection.vision_hold_run
         self._obstacle_m = config.obstacle.threshold_m
         self._guard_diagonal_m = config.obstacle.guard_diagonal_m
         self._guard_side_m = config.obstacle.guard_side_m
@@ -242,6 +263,16 @@ class Perception:
             else (declare.source_x_m, declare.source_y_m)
         )
         self._radius_sq_m2 = declare.radius_m * declare.radius_m
+        self._sensor_rule = declare.rule == "sensors"
+        if self._sensor_rule:
+            if config.threshold.clean_air_adc is None:
+                raise ConfigError(
+                    "controller.declare.rule = 'sensors' needs controller.threshold."
+                    "clean_air_adc: the MQ-3's commissioned clean-air baseline"
+                )
+            self._declare_adc = config.threshold.clean_air_adc + declare.odour_margin_adc
+        self._box_fraction = declare.box_width_fraction
+        self._hold_s = declare.hold_s
         self._expert = ExpertSenses(config) if expert_senses else None
         self._memory = None if memory is None else DetectionMemory(memory)
         self.reset()
@@ -257,11 +288,28 @@ class Perception:
         self._box: PlumeBox | None = None
         self._box_t_s = -math.inf
         self._last_hit_t_s = -math.inf
+        self._declaring_since_s: float | None = None  # the sensors rule's both-true start
         if self._expert is not None:
             self._expert.reset()
         if self._memory is not None:
             self._memory.reset()
         self._first_t_s: float | None = None  # S's t counts from the first step after reset
+
+    def _sensors_declare(self, t_s: float, mq3_adc: float) -> bool:
+        """declare.rule "sensors": strong odour and a wide, fresh plume box, both for
+        hold_s without a break (module docstring)."""
+        box = self._box
+        wide = (
+            box is not None
+            and t_s - self._box_t_s <= self._vision_hold_s
+            and box.width_px >= self._box_fraction * box.image_width_px
+        )
+        if not (wide and mq3_adc >= self._declare_adc):
+            self._declaring_since_s = None
+            return False
+        if self._declaring_since_s is None:
+            self._declaring_since_s = t_s
+        return t_s - self._declaring_since_s >= self._hold_s
 
     def update(self, frame: SensorFrame) -> Percept:
         t_s = frame.t_s
@@ -278,14 +326,27 @@ class Perception:
         if frame.laser is not None:
             self._beams = self._beam_reader.read(frame.laser)
             b = self._beams
-            front_was_blocked = self._turn_beams.front_m <= self._obstacle_m
-            if not (self._latch_turn and front_was_blocked and b.front_m <= self._obstacle_m):
-                self._turn_beams = b
-            self._obstacle_near = (
+            near = (
                 b.front_m < self._obstacle_m
                 or min(b.slight_left_m, b.slight_right_m) < self._guard_diagonal_m
                 or min(b.left_m, b.right_m) < self._guard_side_m
+                or min(b.narrow_left_m, b.narrow_right_m) < self._guard_narrow_m
             )
+            if self._turn_in_place:
+                # the lab's avoid: raised by any guard beam, it lasts until the front and both
+                # turn beams are clear (at once, when they already are: the navigation row
+                # drives on); it turns the way that was clearer when it began
+                cleared = b.front_m > self._clear_front_m and (
+                    min(b.turn_left_m, b.turn_right_m) > self._clear_turn_m
+                )
+                if near and not self._obstacle_near:
+                    self._turn_beams = b
+                near = (near or self._obstacle_near) and not cleared
+            else:
+                front_was_blocked = self._turn_beams.front_m <= self._obstacle_m
+                if not (self._latch_turn and front_was_blocked and b.front_m <= self._obstacle_m):
+                    self._turn_beams = b
+            self._obstacle_near = near
             self._obstacle_close = (
                 b.front_m < self._obstacle_m
                 or min(b.slight_left_m, b.slight_right_m) < self._close_diagonal_m
@@ -307,6 +368,8 @@ class Perception:
             dy_m = pose.y_m - self._source_xy_m[1]
             # |p - s|^2 <= r^2
             at_source = dx_m * dx_m + dy_m * dy_m <= self._radius_sq_m2
+        elif self._sensor_rule:
+            at_source = self._sensors_declare(t_s, frame.mq3_adc)
         path_blocked = odour_bout = path_turn_left = False
         odour_slope_cps = 0.0
         air_velocity_xy_mps: tuple[float, float] | None = None
@@ -345,7 +408,8 @@ class Perception:
             at_source=at_source,
             obstacle_near=self._obstacle_near,
             obstacle_close=self._obstacle_close,
-            plume_visible=self._box is not None and plume_age_s <= self._vision_hold_s,
+            plume_visible=self._box is not None
+            and (self._vision_hold_run or plume_age_s <= self._vision_hold_s),
             odour_detected=t_s - self._last_hit_t_s <= self._odour_hold_s,
             downwind_rad=self._downwind_rad,
             wind_speed_mps=self._wind_speed_mps,
@@ -358,6 +422,11 @@ class Perception:
             plume_age_s=plume_age_s,
             obstacle_threshold_m=self._obstacle_m,
             turn_beams_m=self._turn_beams,
+            avoid_turn_left=(
+                self._turn_beams.turn_left_m > self._turn_beams.turn_right_m
+                if self._turn_in_place
+                else None
+            ),
             path_blocked=path_blocked,
             path_turn_left=path_turn_left,
             odour_bout=odour_bout,

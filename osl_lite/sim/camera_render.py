@@ -37,15 +37,18 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from osl_lite.onnx.models import detector_model
 from osl_lite.params import ConfigError, Params, param
 from osl_lite.perception.detector import (
-    SHIPPED_MODEL,
+    Detection,
+    FrameRefused,
     ModelRefused,
     PlumeDetector,
     plume_box,
@@ -55,7 +58,7 @@ from osl_lite.sim.arena import Arena
 from osl_lite.sim.plume import PuffPlume
 from osl_lite.sim.sensors import CameraOracle, CameraParams, body_to_world, focal_length_px
 from osl_lite.sim.wind import FanSpec
-from osl_lite.types import PlumeBox, Pose
+from osl_lite.types import PlumeBox, Pose, VisionSample
 
 
 @dataclass(frozen=True)
@@ -312,8 +315,9 @@ def vapour_box(
 
 # ---------------------------------------------------------------- --camera rendered
 def model_path(params: CameraParams) -> Path:
-    """The detector_model setting, or the shipped model; ConfigError when neither exists."""
-    path = Path(params.detector_model) if params.detector_model else SHIPPED_MODEL
+    """The detector_model setting, or the shipped model (onnx/models.py, which honours
+    OSL_LITE_MODELS_DIR); ConfigError when neither exists."""
+    path = Path(params.detector_model) if params.detector_model else detector_model()
     if not path.is_file():
         raise ConfigError(
             f"camera.detector_model: no ONNX model at {path}; give a YOLO export "
@@ -333,7 +337,10 @@ def load_detector(path: str, mtime_ns: int) -> PlumeDetector:
 
 
 class RenderedCamera(CameraOracle):
-    """CameraOracle's schedule and latency; the box from pixels and the detector."""
+    """CameraOracle's schedule and latency; the box from pixels and the detector.
+
+    `on_detected(t_s, image, detections)`, when set (`osl-lite sim --record`: the recorder's),
+    is called with every processed frame, at its capture time [s, search time]."""
 
     def __init__(
         self,
@@ -346,10 +353,24 @@ class RenderedCamera(CameraOracle):
         self.renderer, self.plume, self.detector = renderer, plume, detector
         self.lighting: Lighting | None = None
         self.frames_rendered = 0
+        self.on_detected: Callable[[float, np.ndarray, list[Detection]], None] | None = None
+        self._capture_s = 0.0
+        self.frames_refused = 0  # frames whose detector outputs were not readable rows
 
     def reset(self) -> None:
         super().reset()
         self.lighting = None  # a new episode gets new light at its first frame
+
+    def update(
+        self,
+        t_s: float,
+        pose: Pose,
+        source_xy_m: tuple[float, float],
+        arena: Arena,
+        rng: np.random.Generator,
+    ) -> VisionSample | None:
+        self._capture_s = t_s  # a frame processed in this update is captured now
+        return super().update(t_s, pose, source_xy_m, arena, rng)
 
     def detect(
         self, pose: Pose, source_xy_m: tuple[float, float], arena: Arena, rng: np.random.Generator
@@ -358,7 +379,14 @@ class RenderedCamera(CameraOracle):
             self.lighting = new_lighting(self.renderer.p, rng)
         image = self.renderer.render(self.plume.time_s, pose, self.plume, self.lighting, rng)
         self.frames_rendered += 1
-        return plume_box(self.detector.detect(image), 0, image.shape[1])
+        try:
+            detections = self.detector.detect(image)
+        except FrameRefused:  # outputs the layout cannot read: counted, no box this frame
+            self.frames_refused += 1
+            return None
+        if self.on_detected is not None:
+            self.on_detected(self._capture_s, image, detections)
+        return plume_box(detections, 0, image.shape[1])
 
 
 def rendered_camera(scenario, plume: PuffPlume) -> RenderedCamera:

@@ -23,7 +23,6 @@ The loop also logs the frame the search ended on; that step is recorded like the
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import math
 import os
@@ -41,7 +40,10 @@ from osl_lite.behaviours import HeadingIntent
 from osl_lite.config import Motion
 from osl_lite.controller import Decision
 from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
-from osl_lite.policy.runtime import models_dir
+from osl_lite.inputs import InputError, check_regular, parse_json, size_text
+from osl_lite.outputs import check_destination
+from osl_lite.policy.provenance import read_provenance
+from osl_lite.policy.runtime import PolicyModel, models_dir
 from osl_lite.policy.state import (
     COMMAND_NAMES,
     STATE_NAMES,
@@ -174,6 +176,7 @@ def record(
         raise ValueError("workers is the local executor's: give LocalExecutor(workers)")
     executor = executor or LocalExecutor(workers)
     states, commands, ids, trial_index, outcomes, seeds, plumes = [], [], [], [], [], [], {}
+    out_path.parent.mkdir(parents=True, exist_ok=True)  # checked writable by the caller
     with tempfile.TemporaryDirectory(prefix=".demos-", dir=out_path.parent) as tmp:
         for scenario_id, count in zip(scenarios, split_trials(trials, scenarios), strict=True):
             scenario = training_scenario(scenario_id)
@@ -246,16 +249,19 @@ def record(
 
 
 def _model_identity(method: str) -> dict[str, Any]:
-    """The driver's ONNX file: its name, SHA-256 and the datasets it was trained on."""
+    """The driver's ONNX file: its name, SHA-256 and the datasets it was trained on;
+    ContractError (one line) for a model that is missing, broken or has no provenance."""
     path = models_dir() / f"{method}.onnx"
-    trained_on = json.loads(path.with_suffix(".json").read_text(encoding="utf-8"))["provenance"]
+    model = PolicyModel.load(path)  # every check of a load
+    trained_on = read_provenance(path)["provenance"]
     files = [trained_on.get("dataset_file")] if "dataset_file" in trained_on else []
-    files += [d["dataset_file"] for d in trained_on.get("datasets", [])]
-    return {
-        "file": path.name,
-        "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
-        "trained_on": files,
-    }
+    datasets = trained_on.get("datasets", [])
+    files += (
+        [d.get("dataset_file") for d in datasets if isinstance(d, dict)]
+        if isinstance(datasets, list)
+        else []
+    )
+    return {"file": model.path.name, "sha256": model.sha256, "trained_on": files}
 
 
 def _cell(text: str) -> float:
@@ -274,14 +280,25 @@ def _write_npz_atomic(path: Path, **arrays: np.ndarray) -> None:
             np.savez_compressed(handle, **arrays)
             handle.flush()
             os.fsync(handle.fileno())
+        check_destination(path, "--out")  # never renamed over a device, a FIFO, a folder
         os.replace(tmp_name, path)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)
         raise
 
 
+DATASET_MAX_BYTES = 4 << 30  # the largest dataset recorded here is a few hundred MB
+
+
 def load(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """A dataset's arrays and its provenance; ValueError names what is wrong."""
+    """A dataset's arrays and its provenance; ValueError names what is wrong (a FIFO,
+    a device or a file over DATASET_MAX_BYTES is refused before it is opened)."""
+    size = check_regular(Path(path), "demonstrations dataset").st_size
+    if size > DATASET_MAX_BYTES:
+        raise InputError(
+            f"{path} is {size_text(size)}, over the {size_text(DATASET_MAX_BYTES)} cap of a "
+            f"demonstrations dataset"
+        )
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {name: data[name] for name in data.files}
@@ -292,7 +309,10 @@ def load(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     )
     if missing:
         raise ValueError(f"{path}: not a demonstrations dataset: missing {sorted(missing)}")
-    provenance = json.loads(str(arrays.pop("provenance_json")))
+    provenance = parse_json(str(arrays.pop("provenance_json")).encode(), f"{path}: its provenance")
+    names = provenance.get("state_names") if isinstance(provenance, dict) else "no object"
+    if names != list(STATE_NAMES):
+        raise ValueError(f"{path}: its S is {names}, this package's {list(STATE_NAMES)}")
     if provenance.get("state_names") != list(STATE_NAMES):
         raise ValueError(
             f"{path}: its S is {provenance.get('state_names')}, this package's {list(STATE_NAMES)}"
