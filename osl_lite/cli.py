@@ -335,8 +335,6 @@ def build_parser() -> argparse.ArgumentParser:
     _command(sub, "scenarios", "list the scenarios")
     _command(sub, "methods", "list the methods")
 
-    from osl_lite.trials import MAX_TRIALS
-
     p = _command(sub, "lab-compare", "a lab's own runs beside simulated runs of each cell")
     p.add_argument("data_dir", type=Path, metavar="DATA_DIR", help="folder with trajectories.csv")
     p.add_argument(

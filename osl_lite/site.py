@@ -30,17 +30,17 @@ commands read it.
 from __future__ import annotations
 
 import dataclasses
-import datetime as dt
 import json
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from osl_lite.config import ControllerConfig, Declare, SearchArea, read_toml
 from osl_lite.geometry import Polygon, polygon_from_value
+from osl_lite.hw.commissioned import Commissioned
 from osl_lite.hw.task import SearchTask
 from osl_lite.outputs import write_text_atomic
 from osl_lite.params import ConfigError, Params, key_text, override, param, show
@@ -73,57 +73,6 @@ class KnownSource(Params):
 # odour_margin_adc above the commissioned baseline and the plume box at least
 # box_width_fraction of the image wide, both for hold_s). Needs the camera (run --camera).
 SENSOR_RULE_KEYS: tuple[str, ...] = ("odour_margin_adc", "box_width_fraction", "hold_s")
-
-
-@dataclass(frozen=True)
-class CommissionedDevices(Params):
-    """[commissioned.devices]: what each device said at commissioning, one line each."""
-
-    opencr: str = ""
-    sensor_board: str = ""
-    laser: str = "not checked"
-    windsonic: str = "not checked"
-    camera: str = "not checked"
-
-
-@dataclass(frozen=True)
-class Commissioned(Params):
-    """[commissioned]: written by `osl-lite commission` (osl_lite/hw/commission.py)."""
-
-    time_utc: str = ""  # ISO 8601 with its offset, e.g. 2026-12-21T18:30:00+00:00
-    seconds: float = param(60.0, "s", 1.0, 3600.0, "the window the figures are over")
-    samples: int = param(0, "", 0, 10_000_000, "MQ-3 samples in the window")
-    clean_air_adc: float = param(0.0, "ADC counts", 0.0, 1023.0, "mean over the window")
-    clean_air_spread_adc: float = param(0.0, "ADC counts", 0.0, 1023.0, "standard deviation")
-    clean_air_drift_adc_per_min: float = param(
-        0.0, "ADC counts/min", -1e4, 1e4, "least-squares slope over the window"
-    )
-    wind_at_rest_mps: float = param(0.0, "m/s", 0.0, 100.0, "mean speed, robot still")
-    wind_samples: int = param(0, "", 0, 10_000_000, "anemometer outputs in the window")
-    devices: CommissionedDevices = field(default_factory=CommissionedDevices)
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.time_utc:
-            parse_utc(self.time_utc, "time_utc")
-
-    def age_s(self, now: dt.datetime) -> float:
-        """Seconds since commissioning (negative if the clock is behind it)."""
-        return (now - parse_utc(self.time_utc, "time_utc")).total_seconds()
-
-
-def parse_utc(text: str, key: str) -> dt.datetime:
-    """An ISO 8601 time with its UTC offset; ConfigError naming `key` otherwise."""
-    try:
-        when = dt.datetime.fromisoformat(text)
-    except ValueError:
-        when = None
-    if when is None or when.tzinfo is None:
-        raise ConfigError(
-            f"{key}: expected an ISO 8601 time with its offset, e.g. "
-            f"2026-12-21T18:30:00+00:00, got {show(text)}"
-        )
-    return when
 
 
 @dataclass(frozen=True)

@@ -215,7 +215,7 @@ MEMORY = {"bout_threshold_cps": 10.0, "period_s": 0.1, "since_cap_s": 60.0}
 @pytest.mark.parametrize("window_s", [1e7, 1e9, 1e-9, 1e300, -1.0, "0.5", True])
 def test_a_sidecars_memory_is_bounded(capsys, tmp_path, short, models, window_s):
     def with_memory(data):
-        from osl_lite.policy.memory import MEMORY_NAMES
+        from osl_lite.perception.memory import MEMORY_NAMES
 
         data["state_names"] += list(MEMORY_NAMES)
         data["input"]["shape"] = [1, len(data["state_names"])]
@@ -575,11 +575,15 @@ def test_demos_with_an_arena_twice_is_one_line(capsys, tmp_path, no_work):
     "damage", ["no model", "no sidecar", "corrupt", "no provenance", "/dev/zero"]
 )
 def test_demos_with_a_broken_driver_is_one_line(capsys, tmp_path, models, no_work, damage):
+    from osl_lite.policy.provenance import provenance_path
     from osl_lite.shipped_models import shipped_models_dir
 
     driver = models / "fnn-moth.onnx"
     for suffix in (".onnx", ".json"):
         shutil.copy(shipped_models_dir() / f"fnn-moth{suffix}", driver.with_suffix(suffix))
+    record = provenance_path(driver)
+    record.parent.mkdir(exist_ok=True)
+    shutil.copy(provenance_path(shipped_models_dir() / "fnn-moth.onnx"), record)
     sidecar = driver.with_suffix(".json")
     if damage == "no model":
         driver.unlink()
@@ -588,9 +592,7 @@ def test_demos_with_a_broken_driver_is_one_line(capsys, tmp_path, models, no_wor
     elif damage == "corrupt":
         driver.write_bytes(b"\xff" * 64)
     elif damage == "no provenance":
-        data = json.loads(sidecar.read_text())
-        del data["provenance"]
-        sidecar.write_text(json.dumps(data))
+        record.unlink()
     else:
         driver.unlink()
         os.symlink("/dev/zero", driver)

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from osl_lite.arbiter import METHODS
 from osl_lite.lab import metrics
 from osl_lite.lab.metrics import Circle
 from osl_lite.lab.runs import make_run, read_lab_runs
+from osl_lite.methods import METHODS
 from tests.lab_data import known_lines, write_data
 
 FALLBACK = Circle(0.0, 0.0, 9.0)

@@ -142,14 +142,14 @@ def test_a_second_signal_during_the_stop_never_cuts_the_record_short(
         "velocity-zero": (opencr.ADDR_CMD_VELOCITY, opencr.velocity_bytes(STOP)),
         "torque-off": (opencr.ADDR_TORQUE_ENABLE, b"\x00"),
     }
-    write_json = robot_run.write_json_atomic
+    write_text = robot_run.write_text_atomic
 
-    def write_json_after_a_signal(path, data):
-        if second_at == "run-json":
+    def write_text_after_a_signal(path, text):
+        if second_at == "run-json" and path.name == "run.json":
             send(second)
-        write_json(path, data)
+        write_text(path, text)
 
-    monkeypatch.setattr(robot_run, "write_json_atomic", write_json_after_a_signal)
+    monkeypatch.setattr(robot_run, "write_text_atomic", write_text_after_a_signal)
     caplog.set_level(logging.INFO, logger="osl_lite.robot")
     with running_emulator(start_pose=FAR_START) as emulator:
         handle = emulator.slave.handle

@@ -96,5 +96,5 @@ def test_an_experiment_runs_on_either_version_with_the_papers_rows(experiment_id
     assert all(s.endswith("-v2") and s in SCENARIOS for s, _ in v2.cells)
     assert list(v2.paper.values()) == list(experiment.paper.values())
     assert experiment.at_version(1) == experiment
-    with pytest.raises(ValueError, match="one of"):
-        experiment.at_version(3)
+    with pytest.raises(ValueError, match="scenario versions"):
+        experiment.at_version(max(experiment.versions) + 1)

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from osl_lite.hw.commissioned import Commissioned, CommissionedDevices
 from osl_lite.loop import SimBackend
 from osl_lite.params import ConfigError
 from osl_lite.sim.env import OslEnv
@@ -19,8 +20,6 @@ from osl_lite.sim.scenarios import get_scenario
 from osl_lite.sim.sensors import clean_air_adc_counts
 from osl_lite.sim.site_scenario import scenario_from_site, site_from_scenario
 from osl_lite.site import (
-    Commissioned,
-    CommissionedDevices,
     KnownSource,
     controller_config_for_site,
     read_site,

@@ -31,6 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+from osl_lite.hw.commissioned import Commissioned, CommissionedDevices
 from osl_lite.hw.lds02.decoder import BAUD as LASER_BAUD
 from osl_lite.hw.lds02.link import LaserLink, LaserSilent
 from osl_lite.hw.opencr import control_table as opencr
@@ -41,7 +42,6 @@ from osl_lite.hw.sensor_board import protocol as proto
 from osl_lite.hw.sensor_board.link import BoardSilent, SensorBoardLink, wind_from_sample
 from osl_lite.hw.transport import DeviceDisconnected, DevicePort, PortError, open_port
 from osl_lite.hw.windsonic.link import WindSonicLink, WindSonicSilent
-from osl_lite.site import Commissioned, CommissionedDevices
 
 if TYPE_CHECKING:  # the camera brings OpenCV and onnxruntime: imported only with --camera
     from osl_lite.hw.camera import CameraVision

@@ -12,12 +12,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from osl_lite.arbiter import METHODS
 from osl_lite.config import ConfigFile
 from osl_lite.lab import metrics
 from osl_lite.lab.metrics import CellFigures, StopCircle
 from osl_lite.lab.runs import AIRFLOWS, LabDataError, Run, read_lab_runs
 from osl_lite.lab.simulate import SimCell, base_cell, declare_circle, lab_cell, simulate
+from osl_lite.methods import METHODS
 from osl_lite.progress import Progress
 from osl_lite.trials import TrialResult
 

@@ -22,10 +22,11 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from osl_lite.hw.commissioned import Commissioned, CommissionedDevices
 from osl_lite.sim.arena import Arena
 from osl_lite.sim.scenarios import Scenario, get_scenario
 from osl_lite.sim.sensors import clean_air_adc_counts
-from osl_lite.site import Commissioned, CommissionedDevices, KnownSource, Site
+from osl_lite.site import KnownSource, Site
 from osl_lite.types import Pose
 
 BASE_SCENARIO = "fusion-laminar-v1"  # the plume, the fan's settings, the sensors

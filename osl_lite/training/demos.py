@@ -42,7 +42,8 @@ from osl_lite.controller import Decision
 from osl_lite.experiments import DEFAULT_SCENARIO_VERSION, SCENARIO_VERSIONS
 from osl_lite.inputs import InputError, check_regular, parse_json, size_text
 from osl_lite.outputs import check_destination
-from osl_lite.policy.provenance import read_provenance
+from osl_lite.policy.contract import ContractError
+from osl_lite.policy.provenance import provenance_path, read_provenance
 from osl_lite.policy.runtime import PolicyModel, models_dir
 from osl_lite.policy.state import (
     COMMAND_NAMES,
@@ -253,7 +254,15 @@ def _model_identity(method: str) -> dict[str, Any]:
     ContractError (one line) for a model that is missing, broken or has no provenance."""
     path = models_dir() / f"{method}.onnx"
     model = PolicyModel.load(path)  # every check of a load
-    trained_on = read_provenance(path)["provenance"]
+    try:
+        trained_on = read_provenance(path)["provenance"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ContractError(
+            f"{provenance_path(path)}: no readable training record ({type(exc).__name__}): "
+            f"a DAgger driver must name the datasets it was trained on"
+        ) from None
+    if not isinstance(trained_on, dict):
+        raise ContractError(f"{provenance_path(path)}: its provenance is not an object")
     files = [trained_on.get("dataset_file")] if "dataset_file" in trained_on else []
     datasets = trained_on.get("datasets", [])
     files += (
