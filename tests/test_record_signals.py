@@ -49,7 +49,9 @@ def test_a_recording_ended_by_sigterm_is_complete(tmp_path):
     recording = read_recording(out / "latest" / "run.mcap")
     assert recording.complete
     rows = read_log(out / "latest" / "steps.csv")
-    assert len(_frame_times(recording)) == len(rows) >= 5
+    # every logged step's frame is there; the frame of the step the signal cut (recorded
+    # as it arrived, before its decision) may be there without its row
+    assert len(rows) >= 5 and len(rows) <= len(_frame_times(recording)) <= len(rows) + 1
     logs = [protobuf_bytes_field(m.data, LOG_MESSAGE_FIELD) for m in recording.topic(topics.LOG)]
     assert logs[-1] == b"stopped: SIGTERM received"
     assert replay(recording).identical
