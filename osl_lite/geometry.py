@@ -70,6 +70,11 @@ class Polygon:
         e.setflags(write=False)
         return e
 
+    @cached_property
+    def bounds_box_m(self) -> tuple[float, float, float, float]:
+        """`bounds_m`, computed once."""
+        return self.bounds_m
+
     @property
     def bounds_m(self) -> tuple[float, float, float, float]:
         """(x_min, x_max, y_min, y_max) of the vertices [m]."""
@@ -95,6 +100,16 @@ class Polygon:
         return [[x, y] for x, y in self.vertices_m]
 
     # ----------------------------------------------------------------- point queries
+    def crossing_odd(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The crossing-number test alone: `contains` but for points exactly on an edge,
+        which may come out either way (the fast test of the polygon arena's raster)."""
+        px, py = np.asarray(x, dtype=float)[..., None], np.asarray(y, dtype=float)[..., None]
+        x0, y0, x1, y1 = self.edges.T
+        straddles = (y0 > py) != (y1 > py)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x_cross = x0 + (py - y0) * (x1 - x0) / (y1 - y0)
+        return np.count_nonzero(straddles & (px < x_cross), axis=-1) % 2 == 1
+
     def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """True where (x, y) lies strictly inside (vectorised over points).
 
@@ -103,20 +118,30 @@ class Polygon:
         vertex is counted once) and its crossing is right of the point. A point on an edge
         is then excluded by its distance to the boundary.
         """
-        x = np.asarray(x, dtype=float)
-        y = np.asarray(y, dtype=float)
-        px, py = x[..., None], y[..., None]
-        x0, y0, x1, y1 = self.edges.T
-        straddles = (y0 > py) != (y1 > py)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            # x where the edge crosses the horizontal line through the point
-            x_cross = x0 + (py - y0) * (x1 - x0) / (y1 - y0)
-        odd = np.count_nonzero(straddles & (px < x_cross), axis=-1) % 2 == 1
-        return odd & (self.boundary_distance_m(x, y) > 1e-12)
+        # x where each edge crosses the horizontal line through the point: crossing_odd
+        return self.crossing_odd(x, y) & (self.boundary_distance_m(x, y) > 1e-12)
+
+    @cached_property
+    def _edge_tuples(self) -> tuple[tuple[float, float, float, float], ...]:
+        """The edges as plain floats: one point's queries run faster without numpy."""
+        return tuple(tuple(e) for e in self.edges.tolist())
 
     def contains_point(self, x: float, y: float) -> bool:
-        """`contains` of one point."""
-        return bool(self.contains(np.array(x), np.array(y)))
+        """`contains` of one point, in scalar code (the same crossing number)."""
+        odd = False
+        for x0, y0, x1, y1 in self._edge_tuples:
+            if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
+                odd = not odd
+        return odd and self.boundary_distance_at(x, y) > 1e-12
+
+    def boundary_distance_at(self, x: float, y: float) -> float:
+        """`boundary_distance_m` of one point, in scalar code."""
+        best = math.inf
+        for x0, y0, x1, y1 in self._edge_tuples:
+            ex, ey = x1 - x0, y1 - y0
+            s = min(1.0, max(0.0, ((x - x0) * ex + (y - y0) * ey) / (ex * ex + ey * ey)))
+            best = min(best, math.hypot(x - (x0 + s * ex), y - (y0 + s * ey)))
+        return best
 
     def boundary_distance_m(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Distance [m] from (x, y) to the nearest point of the boundary (vectorised)."""
@@ -131,7 +156,10 @@ class Polygon:
 
     def disc_touches(self, x: float, y: float, radius_m: float) -> bool:
         """True when a disc of `radius_m` at (x, y) overlaps the polygon's inside or edge."""
-        return self.contains_point(x, y) or float(self.boundary_distance_m(x, y)) < radius_m
+        x0, x1, y0, y1 = self.bounds_box_m
+        if x < x0 - radius_m or x > x1 + radius_m or y < y0 - radius_m or y > y1 + radius_m:
+            return False  # the disc does not reach the bounding box
+        return self.contains_point(x, y) or self.boundary_distance_at(x, y) < radius_m
 
     # ----------------------------------------------------------------- line queries
     def segment_crosses_inside(self, x0: float, y0: float, x1: float, y1: float) -> bool:

@@ -118,8 +118,9 @@ class PolygonArena:
         return x0, y0, nx, ny, codes
 
     def region_code(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """`region_code_exact`, through the raster (the same codes: tested). A point in a
-        cell that one polygon's edge crosses is tested against that polygon alone."""
+        """`region_code_exact`, through the raster (the same codes, tested, but for a point
+        exactly on an edge, which may get either side's, as the rectangle arena's). A point
+        in a cell that one polygon's edge crosses is tested against that polygon alone."""
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
         x0, y0, nx, ny, codes = self._raster
@@ -136,10 +137,10 @@ class PolygonArena:
             if j == MIXED_SEVERAL:
                 out[at] = self.region_code_exact(x[at], y[at])
             elif j == MIXED:  # the walls' edge, no obstacle near
-                out[at] = np.where(self.walls.contains(x[at], y[at]), FREE, OUTSIDE)
+                out[at] = np.where(self.walls.crossing_odd(x[at], y[at]), FREE, OUTSIDE)
             else:  # obstacle k = MIXED - j - 1's edge, inside the walls
                 k = MIXED - j - 1
-                out[at] = np.where(self.obstacles[k].contains(x[at], y[at]), k, FREE)
+                out[at] = np.where(self.obstacles[k].crossing_odd(x[at], y[at]), k, FREE)
         return out
 
     def region_code_at(self, x: float, y: float) -> int:
@@ -163,9 +164,7 @@ class PolygonArena:
 
     def disc_collides(self, x: float, y: float, radius_m: float) -> bool:
         """True when a disc of `radius_m` at (x, y) touches a wall or overlaps an obstacle."""
-        if not self.walls.contains_point(x, y) or float(self.walls.boundary_distance_m(x, y)) <= (
-            radius_m
-        ):
+        if not self.walls.contains_point(x, y) or self.walls.boundary_distance_at(x, y) <= radius_m:
             return True
         return any(o.disc_touches(x, y, radius_m) for o in self.obstacles)
 
