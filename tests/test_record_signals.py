@@ -73,6 +73,10 @@ def test_a_recording_cut_by_sigkill_is_readable_up_to_its_last_chunk(tmp_path):
     rows = read_log(out / "latest" / "steps.csv")
     # the first steps, in order, no gap: what the chunks before the cut held
     assert len(times) >= 5 and times == sorted(times) and times[0] < 0.1
-    assert [round(t, 2) for t in times] == [float(r["t"]) for r in rows[: len(times)]]
+    # the step log is flushed on its own schedule: after a SIGKILL either may hold more
+    # steps; where both hold a step, it is the same step
+    both = min(len(times), len(rows))
+    assert both >= 5
+    assert [round(t, 2) for t in times[:both]] == [float(r["t"]) for r in rows[:both]]
     report = replay(recording)
     assert report.identical and not report.complete and report.steps == len(times)
