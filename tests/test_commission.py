@@ -56,7 +56,7 @@ def test_a_warm_robot_in_clean_air_is_commissioned(tmp_path):
     # its 4 Hz, counted over the window on simulated time (wide: a loaded machine)
     assert 3.0 <= rate <= 4.5 and found["windsonic"].endswith("status 00 (OK)")
     m = report.mq3
-    assert 500 <= m.samples <= 601  # 10 Hz for 60 s
+    assert 500 <= m.samples <= 605  # 10 Hz for 60 s (its ends and a late tick included)
     clean = clean_air_adc_counts(get_scenario("fusion-turbulent-v1").sensors.mq3)
     assert abs(m.mean_adc - clean) < 3.0 and 1.0 < m.spread_adc < 4.0  # the model's 2 counts
     assert abs(m.drift_adc_per_min) < 6.0
