@@ -17,6 +17,7 @@ from __future__ import annotations
 import logging  # noqa: F401  (its at-fork hooks are registered before ours)
 import os
 import signal
+import sys
 import threading
 from types import FrameType
 
@@ -75,8 +76,24 @@ def raise_pending() -> None:
 
 
 def delivered() -> None:
-    """The command is handling the interrupt: `raise_pending` raises no more."""
+    """The command is handling the interrupt: `raise_pending` raises no more.
+
+    The interrupt can land inside one of multiprocessing's finalizers (a worker pipe's or
+    process's, run by the garbage collector); the exit then runs that finalizer a second
+    time, and it fails on the attributes its first, cut run removed. Its work was done:
+    from here on such a failure is not reported (every other unraisable error still is)."""
     _delivered[0] = True
+    previous = sys.unraisablehook
+
+    def quiet_finalizers(unraisable) -> None:
+        if type(unraisable.object).__name__ == "Finalize" and isinstance(
+            unraisable.exc_value, AttributeError
+        ):
+            return
+        previous(unraisable)
+
+    if getattr(sys.unraisablehook, "__name__", "") != "quiet_finalizers":
+        sys.unraisablehook = quiet_finalizers
 
 
 def install() -> None:
