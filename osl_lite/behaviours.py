@@ -59,13 +59,20 @@ def crosswind(percept: Percept, plan: Plan, motion: Motion) -> HeadingIntent:
     return HeadingIntent(motion.cruise_mps, wrap_pi(percept.downwind_rad + offset_rad))
 
 
-def obstacle_avoid(percept: Percept, plan: Plan, motion: Motion) -> VelocityIntent:
+def obstacle_avoid(percept: Percept, plan: Plan, motion: Motion) -> Intent:
     """Obstacle-avoid navigation, 001 Algorithm 1, line by line; thr = obstacle.threshold_m.
 
     With obstacle.avoid turn-in-place (the lab's controller, docs/lab.md), it turns on the
     spot the way perception chose (percept.avoid_turn_left); perception holds the guard
     until the front and both turn beams are clear, and the navigation rows drive on."""
     turn_radps = motion.avoid_turn_radps
+    if percept.avoid_cross_left is not None:  # turn-or-cross with the front clear
+        if percept.downwind_rad is None:
+            return HeadingIntent(motion.cruise_mps, percept.pose.yaw_rad)
+        # the lab: globalWindDir + 90 when the left is clearer, - 90 when the right is
+        offset_rad = math.radians(motion.crosswind_offset_deg)
+        side_rad = offset_rad if percept.avoid_cross_left else -offset_rad
+        return HeadingIntent(motion.cruise_mps, wrap_pi(percept.downwind_rad + side_rad))
     if percept.avoid_turn_left is not None:
         return VelocityIntent(0.0, turn_radps if percept.avoid_turn_left else -turn_radps)
     thr_m = percept.obstacle_threshold_m

@@ -24,7 +24,7 @@ from osl_lite.robot_geometry import DISC_RADIUS_M, WHEEL_SEPARATION_M
 # Odour detectors by `threshold.kind`: baseline-and-noise (section 3.1) or exponential average.
 THRESHOLD_KINDS: tuple[str, ...] = ("baseline-noise", "ema", "fixed")
 # Obstacle-avoid by `obstacle.avoid`: 001's Algorithm 1, or the lab's turn on the spot.
-AVOID_KINDS: tuple[str, ...] = ("algorithm-1", "turn-in-place")
+AVOID_KINDS: tuple[str, ...] = ("algorithm-1", "turn-in-place", "turn-or-cross")
 # How the source is declared (Declare.rule): near a known source, or by the sensors.
 DECLARE_RULES: tuple[str, ...] = ("known-source", "sensors")
 
@@ -115,9 +115,15 @@ class Obstacle(Params):
     # The LDS driver reports a beam without a return as 0 m, and the lab's code compares it
     # as a range: false = no return is nothing seen (+inf), true = it reads 0 m.
     no_return_reads_zero: bool = param(False, "", None, None, "[lab] raw ranges compared")
-    avoid: str = param("algorithm-1", "", None, None, "algorithm-1 [001] or turn-in-place [lab]")
+    avoid: str = param(
+        "algorithm-1", "", None, None, "algorithm-1 [001], turn-in-place or turn-or-cross [lab]"
+    )
     # turn-in-place: turn at motion.avoid_turn_radps toward the clearer of +-turn_beam_deg,
-    # until the front reads more than clear_front_m and both turn beams more than clear_turn_m
+    # until the front reads more than clear_front_m and both turn beams more than clear_turn_m.
+    # turn-or-cross (the lab's code as written): for as long as a guard beam fires, head
+    # across the wind toward the clearer turn beam when the front and both turn beams are
+    # clear, else turn on the spot (left when the left turn beam > clear_front_m, else right
+    # when the right one is, else toward the clearer)
     turn_beam_deg: float = param(37.5, "deg", 0.0, 90.0, "[lab] scan indices 25, 215")
     clear_front_m: float = param(0.8, "m", 0.0, 8.0, "[lab] ranges[0] > 0.8")
     clear_turn_m: float = param(0.6, "m", 0.0, 8.0, "[lab] ranges[25], ranges[215] > 0.6")

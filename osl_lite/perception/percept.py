@@ -171,6 +171,9 @@ class Percept:
     obstacle_close: bool = False  # nearer than obstacle_near's side distances (module doc)
     # obstacle.avoid turn-in-place: the way the lab's avoid turns (None: Algorithm 1 decides)
     avoid_turn_left: bool | None = None
+    # obstacle.avoid turn-or-cross, front clear: head across the wind on the side whose turn
+    # beam is clearer (True = the left); None: not that case
+    avoid_cross_left: bool | None = None
     # the expert senses (module docstring); "nothing sensed" for the other methods
     path_blocked: bool = False
     path_turn_left: bool = False
@@ -245,6 +248,9 @@ class Perception:
         )
         self._guard_narrow_m = obstacle.guard_narrow_m
         self._turn_in_place = obstacle.avoid == "turn-in-place"
+        self._turn_or_cross = obstacle.avoid == "turn-or-cross"
+        self._avoid_turn_left: bool | None = None
+        self._avoid_cross_left: bool | None = None
         self._clear_front_m = obstacle.clear_front_m
         self._clear_turn_m = obstacle.clear_turn_m
         self._vision_hold_run = config.detection.vision_hold_run
@@ -311,6 +317,19 @@ class Perception:
             self._declaring_since_s = t_s
         return t_s - self._declaring_since_s >= self._hold_s
 
+    def _turn_or_cross_way(self, b: Beams, near: bool) -> tuple[bool | None, bool | None]:
+        """(turn left?, cross left?) of the lab's avoid as its code reads, this scan."""
+        if not near:
+            return None, None
+        left_m, right_m = b.turn_left_m, b.turn_right_m
+        if b.front_m > self._clear_front_m and min(left_m, right_m) > self._clear_turn_m:
+            return None, left_m > right_m
+        if left_m > self._clear_front_m:
+            return True, None
+        if right_m > self._clear_front_m:
+            return False, None
+        return left_m > right_m, None
+
     def update(self, frame: SensorFrame) -> Percept:
         t_s = frame.t_s
         pose = frame.pose
@@ -332,7 +351,9 @@ class Perception:
                 or min(b.left_m, b.right_m) < self._guard_side_m
                 or min(b.narrow_left_m, b.narrow_right_m) < self._guard_narrow_m
             )
-            if self._turn_in_place:
+            if self._turn_or_cross:
+                self._avoid_turn_left, self._avoid_cross_left = self._turn_or_cross_way(b, near)
+            elif self._turn_in_place:
                 # the lab's avoid: raised by any guard beam, it lasts until the front and both
                 # turn beams are clear (at once, when they already are: the navigation row
                 # drives on); it turns the way that was clearer when it began
@@ -425,8 +446,9 @@ class Perception:
             avoid_turn_left=(
                 self._turn_beams.turn_left_m > self._turn_beams.turn_right_m
                 if self._turn_in_place
-                else None
+                else self._avoid_turn_left
             ),
+            avoid_cross_left=self._avoid_cross_left,
             path_blocked=path_blocked,
             path_turn_left=path_turn_left,
             odour_bout=odour_bout,
