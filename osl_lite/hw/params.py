@@ -95,7 +95,7 @@ class CommissioningParams(Params):
     """How `osl-lite commission` judges the MQ-3's window (osl_lite/hw/commission.py), and
     how long `osl-lite run` trusts the baseline it wrote."""
 
-    # A warm sensor wanders: the simulator's MQ-3 (2 counts per sqrt(min), sim/sensors.py)
+    # A warm sensor wanders: the simulator's MQ-3 (2 counts per sqrt(min), sim/sensors/mq3.py)
     # gives a least-squares slope of about 2 counts/min over a 60 s window; one still
     # warming creeps by tens of counts a minute. The slope must also stand out of the
     # window's noise (min_drift_t times its standard error) to count.

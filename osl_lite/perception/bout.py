@@ -1,7 +1,7 @@
 """Detection events for the 000 experts: rising "bouts" of the MOX reading.
 
 000 (III.A) uses an adaptive threshold "since the chemical sensor has a long recovery
-time": after a puff an MQ-3 takes tens of seconds to fall back (sim/sensors.py, tau_decay
+time": after a puff an MQ-3 takes tens of seconds to fall back (sim/sensors/mq3.py, tau_decay
 15 s), so a level above the clean-air baseline says only that odour passed here within the
 last half minute. In the wide, slow plume of a 9 x 4 m arena that level stays above any
 fixed margin over most of the downwind region, and the moth's detection events (reference

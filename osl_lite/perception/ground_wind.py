@@ -1,6 +1,6 @@
 """The air's own velocity, from the anemometer on a moving robot.
 
-The WindSonic rides on the robot and reads the air relative to itself (sim/sensors.py):
+The WindSonic rides on the robot and reads the air relative to itself (sim/sensors/windsonic.py):
 u_rel = u_air - v_robot. The 000 experts reason about where the AIR goes (the surge
 heads up the air's flow, the Bayesian map back-propagates puffs with it), so the robot's
 own ground velocity, known from its localisation (Vicon in the 000 lab), is added back:
