@@ -140,7 +140,7 @@ def test_the_lab_profile_reads_and_sets_every_constant_of_the_labs_controller():
     assert (c.threshold.kind, c.threshold.fixed_adc) == ("fixed", 500.0)
     o = c.obstacle
     assert (o.threshold_m, o.guard_narrow_deg, o.guard_narrow_m) == (1.0, 22.5, 1.0)
-    assert (o.guard_diagonal_m, o.guard_side_m, o.avoid) == (0.75, 0.5, "turn-in-place")
+    assert (o.guard_diagonal_m, o.guard_side_m, o.avoid) == (0.75, 0.5, "turn-or-cross")
     assert (o.turn_beam_deg, o.clear_front_m, o.clear_turn_m) == (37.5, 0.8, 0.6)
     m = c.motion
     assert (m.cruise_mps, m.avoid_turn_radps, m.vision_turn_radps) == (0.08, 0.5, 0.03)

@@ -12,6 +12,7 @@ from osl_lite.sim.scenarios import (
     LAB_AXIS_DEG,
     LAB_CENTRE_LOWER,
     LAB_CENTRE_UPPER,
+    LAB_FAN1_TILT_DEG,
     LAB_MQ3_CLEAN_AIR_ADC,
     get_scenario,
 )
@@ -54,15 +55,18 @@ def test_the_source_starts_and_the_labs_scale(scenario_id):
     assert not s.collision_ends_trial
 
 
-def test_fan_1_blows_back_along_the_axis_and_fan_2_across_it():
+def test_fan_1_blows_down_the_room_tilted_and_fan_2_across_the_lower_wall():
     laminar, turbulent = (get_scenario(i) for i in V3_IDS)
     (fan1,) = laminar.fans
-    assert math.degrees(fan1.heading_rad) % 360.0 == pytest.approx(LAB_AXIS_DEG + 180.0)
-    assert math.dist((fan1.x_m, fan1.y_m), (3.0, 1.5)) == pytest.approx(0.6)
+    blow_deg = LAB_AXIS_DEG + 180.0 + LAB_FAN1_TILT_DEG
+    assert math.degrees(fan1.heading_rad) % 360.0 == pytest.approx(blow_deg)
+    # the source lies on fan 1's jet axis, 0.6 m ahead of its face
+    blow = math.radians(blow_deg)
+    ahead = (fan1.x_m + 0.6 * math.cos(blow), fan1.y_m + 0.6 * math.sin(blow))
+    assert ahead == pytest.approx((3.0, 1.5), abs=1e-9)
+    assert turbulent.fans[0] == fan1
     fan2 = turbulent.fans[1]
-    assert math.degrees(fan2.heading_rad - fan1.heading_rad) % 360.0 == pytest.approx(
-        270.0, abs=1.0
-    )
+    assert math.degrees(fan2.heading_rad) % 360.0 == pytest.approx(LAB_CENTRE_LOWER[0] + 90.0)
     # fan 2's body stands on the lower wall; the laminar arena has one obstacle fewer
     assert len(turbulent.arena.obstacles) == len(laminar.arena.obstacles) + 1
     body = turbulent.arena.obstacles[-1]

@@ -9,9 +9,14 @@ is integrated exactly over the step (a circular arc for constant v, omega):
     omega == 0:  x' = x + v dt cos yaw,  y' = y + v dt sin yaw
     yaw' = wrap(yaw + omega dt)
 
-Collision model [G]: the footprint is a disc of the firmware's robot radius; if the new
-pose would collide, the robot does not move at all this step (pose and heading kept, zero
-velocity) and the step reports `collided`. The firmware applies no acceleration limit by
+Collision model [G]: the footprint is a disc of the firmware's robot radius. If the new
+pose would collide, the step reports `collided` and the robot slides: the part of the
+step's displacement that pushes into the nearest surface (along its normal n, pointing from
+the surface to the centre) is removed, d' = d - min(0, d . n) n, and the rest is kept if
+that pose is free; else only the turn is kept (a disc turning on the spot touches nothing
+new). A scenario whose trials end at a collision (every one but the lab's -v3) never sees
+the slide; a robot that bumps in the lab's arena slides along the wall, as the lab's robots
+are seen to, instead of sticking to it. The firmware applies no acceleration limit by
 default (profile_acceleration = 0, reference 6.1), so neither do we.
 """
 
@@ -19,6 +24,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from osl_lite.angles import wrap_pi
 from osl_lite.config import RobotLimits
@@ -55,6 +62,22 @@ def integrate_unicycle(pose: Pose, linear_mps: float, angular_radps: float, dt_s
     )
 
 
+def surface_normal(arena: Arena, x_m: float, y_m: float) -> tuple[float, float]:
+    """Unit normal of the wall or obstacle edge nearest (x, y), pointing toward (x, y)."""
+    edges = np.concatenate([p.edges for p in (arena.wall_polygon(), *arena.obstacle_polygons())])
+    x0, y0, x1, y1 = edges.T
+    ex, ey = x1 - x0, y1 - y0
+    # the nearest point of each edge: t = clip((p - a) . e / |e|^2, 0, 1)
+    t = np.clip(((x_m - x0) * ex + (y_m - y0) * ey) / np.maximum(ex * ex + ey * ey, 1e-18), 0, 1)
+    px, py = x_m - (x0 + t * ex), y_m - (y0 + t * ey)
+    k = int(np.argmin(px * px + py * py))
+    length_m = math.hypot(px[k], py[k])
+    if length_m == 0.0:  # on the edge itself: its left normal (edges run counter-clockwise)
+        length_m = math.hypot(ex[k], ey[k])
+        return -ey[k] / length_m, ex[k] / length_m
+    return px[k] / length_m, py[k] / length_m
+
+
 class DiffDriveRobot:
     """Robot state: true pose, applied command, distance travelled [m], collision count."""
 
@@ -75,9 +98,21 @@ class DiffDriveRobot:
         """Apply the firmware limits and move for dt_s; returns True if the move collided."""
         applied = apply_firmware_limits(command, self.params.limits)
         new_pose = integrate_unicycle(self.pose, applied.linear_mps, applied.angular_radps, dt_s)
-        if arena.disc_collides(new_pose.x_m, new_pose.y_m, self.params.radius_m):
-            self.applied = Command(0.0, 0.0)
+        radius_m = self.params.radius_m
+        if arena.disc_collides(new_pose.x_m, new_pose.y_m, radius_m):
             self.collisions += 1
+            dx_m, dy_m = new_pose.x_m - self.pose.x_m, new_pose.y_m - self.pose.y_m
+            nx, ny = surface_normal(arena, self.pose.x_m, self.pose.y_m)
+            push_m = min(0.0, dx_m * nx + dy_m * ny)  # d . n, into the surface only
+            dx_m, dy_m = dx_m - push_m * nx, dy_m - push_m * ny  # d' = d - min(0, d . n) n
+            slid = Pose(self.pose.x_m + dx_m, self.pose.y_m + dy_m, new_pose.yaw_rad)
+            if arena.disc_collides(slid.x_m, slid.y_m, radius_m):
+                slid = Pose(self.pose.x_m, self.pose.y_m, new_pose.yaw_rad)
+            moved_m = math.hypot(slid.x_m - self.pose.x_m, slid.y_m - self.pose.y_m)
+            self.distance_m += moved_m
+            self.pose = slid
+            speed_mps = math.copysign(moved_m / dt_s, applied.linear_mps) if dt_s > 0 else 0.0
+            self.applied = Command(speed_mps, applied.angular_radps)
             return True
         # arc length |v| dt (exact for the arc, unlike the chord)
         self.distance_m += abs(applied.linear_mps) * dt_s

@@ -561,10 +561,20 @@ LAB_AXIS_DEG = 10.1  # the strip's axis: the mean of the two slopes [data]
 LAB_END_WALLS_M = (-4.37, 4.16)
 LAB_BOX_A = Box(-0.96, -0.6, 0.33, 0.97)  # the empty region the runs leave [data]
 LAB_BOX_B = Box(-3.82, -3.36, 0.19, 0.87)  # the largest other empty region less 0.22 m [data][G]
-LAB_FAN_BEHIND_M = 0.6  # fan 1's face behind the source along the axis, as -v1 [G]
+LAB_FAN_BEHIND_M = 0.6  # fan 1's face behind the source along its heading, as -v1 [G]
+# fan 1 blows 27 deg off the axis toward the lower wall: the lab's robots surge upwind at
+# 199-235 deg + 180 within 2 m of the source (their "In" steps; 217 deg pooled) [data]
+LAB_FAN1_TILT_DEG = 27.0
 LAB_FAN2_UPSTREAM_M = 2.5  # fan 2 this far along the axis before the source, as -v1 [G]
 LAB_MQ3_CLEAN_AIR_ADC = 480.0  # the lab's MQ-3 reads 480-488 [data: Static/olfactionData]
-LAB_LASER_DROPOUT = 0.0  # beams without a return per scan [G: calibrated, docs/lab.md]
+# an LDS-02 beam without a return, per beam per scan: the lab's avoid flag is up in 17.6 %
+# of the steps more than 1.2 m from every surface (fusion and llm runs), where no guard
+# beam can see one; 1 - (1 - 0.176)^(1/7) over its seven guard beams [data]
+LAB_LASER_DROPOUT = 0.027
+# Farrell's meander in the lab's room: the lab's robots' upwind headings spread 29 deg (the
+# circular sd of their "In" steps within 3 m of the source); G 0.3 spreads the simulated
+# robots' alike (G 0.2: 13 deg, 0.4: 39 deg) [data]. Both arenas: it is the room's.
+LAB_NOISE_GAIN = 0.3
 LAB_DETECTION_RANGE_M = 5.3  # the farthest first sightings of the fusion runs, 5.2 m [data]
 
 
@@ -614,10 +624,13 @@ def _lab_scenario(scenario_id: str, description: str, two_fans: bool) -> Scenari
     axis = math.radians(LAB_AXIS_DEG)
     ux, uy = math.cos(axis), math.sin(axis)
     sx, sy = _FUSION_PLUME.source_x_m, _FUSION_PLUME.source_y_m
-    # fan 1: its face LAB_FAN_BEHIND_M behind the source, blowing back along the axis
-    f1 = (sx + LAB_FAN_BEHIND_M * ux, sy + LAB_FAN_BEHIND_M * uy)
-    bodies = [_rotated_box((f1[0] + 0.1 * ux, f1[1] + 0.1 * uy), 0.2, 0.4, axis)]
-    fans = [_box_fan(f1[0], f1[1], wrap_pi(axis + math.pi), 0.0)]
+    # fan 1: its face LAB_FAN_BEHIND_M behind the source, blowing down the room
+    # LAB_FAN1_TILT_DEG off the axis, toward the lower wall
+    blow = wrap_pi(axis + math.pi + math.radians(LAB_FAN1_TILT_DEG))
+    bx, by = -math.cos(blow), -math.sin(blow)  # from the source back to the fan
+    f1 = (sx + LAB_FAN_BEHIND_M * bx, sy + LAB_FAN_BEHIND_M * by)
+    bodies = [_rotated_box((f1[0] + 0.1 * bx, f1[1] + 0.1 * by), 0.2, 0.4, blow - math.pi)]
+    fans = [_box_fan(f1[0], f1[1], blow, 0.0)]
     walls = _lab_walls()
     if two_fans:
         # fan 2: against the lower wall, LAB_FAN2_UPSTREAM_M before the source, blowing across
@@ -651,10 +664,9 @@ def _lab_scenario(scenario_id: str, description: str, two_fans: bool) -> Scenari
         starts=_FUSION_STARTS,
         plume=_FUSION_PLUME,
         sensors=sensors,
-        collision_ends_trial=False,  # [data] a bump stalls the robot; no lab run ends on one
+        collision_ends_trial=False,  # [data] a bump slides the robot; no lab run ends on one
     )
-    noise = V2_TURBULENT_NOISE_GAIN if two_fans else V2_LAMINAR_NOISE_GAIN
-    v3 = version_2(base, noise)
+    v3 = version_2(base, LAB_NOISE_GAIN)
     return dataclasses.replace(v3, id=scenario_id, description=description)
 
 
