@@ -64,7 +64,10 @@ def obstacle_avoid(percept: Percept, plan: Plan, motion: Motion) -> Intent:
 
     With obstacle.avoid turn-in-place (the lab's controller, docs/lab.md), it turns on the
     spot the way perception chose (percept.avoid_turn_left); perception holds the guard
-    until the front and both turn beams are clear, and the navigation rows drive on."""
+    until the front and both turn beams are clear, and the navigation rows drive on. With
+    turn-or-cross (the lab's code as written) it turns on the spot the way perception chose
+    this scan, or, when the front and both turn beams are clear while a guard beam still
+    fires, heads across the wind on the clearer side (percept.avoid_cross_left)."""
     turn_radps = motion.avoid_turn_radps
     if percept.avoid_cross_left is not None:  # turn-or-cross with the front clear
         if percept.downwind_rad is None:

@@ -114,6 +114,35 @@ def test_the_labs_avoid_turns_on_the_spot_one_way_until_clear_then_navigation_dr
     assert d.behaviour_name == "obstacle-avoid" and d.command.angular_radps == -0.5
 
 
+def test_the_labs_code_avoid_turns_by_each_scan_and_crosses_the_wind_while_flagged():
+    c = lab_controller(
+        "olfaction",
+        threshold={"kind": "fixed"},
+        obstacle={"avoid": "turn-or-cross"},
+        motion={"crosswind_offset_deg": -90.0},
+    )
+
+    def step(t_s: float, **beams: float):
+        d = c.step(frame(t_s, adc=600, laser=scan(**beams)))
+        return d.behaviour_name, d.command.linear_mps, d.command.angular_radps
+
+    # the front 0.7 m: blocked; +37 deg past clear_front_m (0.8 m): turn left on the spot
+    assert step(0.0, a0=0.7, a37=2.0, m37=1.0) == ("obstacle-avoid", 0.0, 0.5)
+    # the next scan: +37 deg 0.7 m, -37 deg 2.0 m: turn right (each scan decides anew)
+    assert step(0.2, a0=0.75, a37=0.7, m37=2.0) == ("obstacle-avoid", 0.0, -0.5)
+    # the front 0.9 m, still under the 1.0 m guard, both turn beams past 0.6 m: cross the wind
+    # on the clearer side. The wind blows toward -x (phi 180 deg): the left clearer heads
+    # phi - 90 = 90 deg (a left turn), the right clearer phi + 90 = 270 deg (a right turn)
+    name, v_mps, w_radps = step(0.4, a0=0.9, a37=0.7, m37=0.65)
+    assert name == "obstacle-avoid" and v_mps > 0.0 and w_radps > 0.0
+    name, v_mps, w_radps = step(0.6, a0=0.9, a37=0.65, m37=0.7)
+    assert name == "obstacle-avoid" and v_mps > 0.0 and w_radps < 0.0
+    # no guard beam under its distance: olfaction drives on
+    assert step(0.8)[0] == "olfaction"
+    # blocked with neither turn beam past 0.8 m: toward the clearer, here the right
+    assert step(1.0, a0=0.5, a37=0.5, m37=0.7) == ("obstacle-avoid", 0.0, -0.5)
+
+
 @pytest.mark.parametrize(("offset_deg", "heading_deg"), [(90.0, -90.0), (-90.0, 90.0)])
 def test_the_crosswind_side_follows_its_offset(offset_deg, heading_deg):
     c = Controller(

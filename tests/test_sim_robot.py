@@ -69,6 +69,52 @@ def test_no_motion_into_a_wall():
     robot = robot_at(Pose(0.0, 4.77, math.pi / 2))
     assert robot.step(Command(0.26, 0.0), 0.1, ROOM)
     assert robot.pose == Pose(0.0, 4.77, math.pi / 2)
+    assert robot.applied == Command(0.0, 0.0) and robot.distance_m == 0.0
+
+
+def test_a_push_at_an_angle_slides_along_the_wall():
+    # 45 deg into the wall y = 5: the push across it is removed, the part along it kept
+    robot = robot_at(Pose(0.0, 4.77, math.pi / 4))
+    assert robot.step(Command(0.26, 0.0), 0.1, ROOM)
+    along_m = 0.026 * math.cos(math.pi / 4)
+    assert (robot.pose.x_m, robot.pose.y_m) == pytest.approx((along_m, 4.77), abs=1e-12)
+    assert robot.pose.yaw_rad == pytest.approx(math.pi / 4)
+    assert robot.distance_m == pytest.approx(along_m)
+    assert robot.applied.linear_mps == pytest.approx(along_m / 0.1)
+
+
+def test_a_turn_against_a_wall_still_turns():
+    robot = robot_at(Pose(0.0, 4.77, math.pi / 2))
+    assert robot.step(Command(0.2, 0.5), 0.1, ROOM)
+    turned = apply_firmware_limits(Command(0.2, 0.5), RobotLimits()).angular_radps
+    assert robot.applied.angular_radps == turned > 0.0
+    assert robot.pose.yaw_rad == pytest.approx(math.pi / 2 + turned * 0.1)
+    assert robot.pose.y_m == pytest.approx(4.77, abs=1e-12)  # no nearer the wall
+    assert robot.collisions == 1
+
+
+def test_in_a_corner_the_slide_is_refused_too():
+    # pushed into the corner (5, 5) at 45 deg: sliding along either wall meets the other
+    robot = robot_at(Pose(4.77, 4.77, math.pi / 4))
+    assert robot.step(Command(0.26, 0.0), 0.1, ROOM)
+    assert (robot.pose.x_m, robot.pose.y_m) == (4.77, 4.77)
+
+
+def test_the_slide_follows_a_rotated_wall():
+    # a room tilted 20 deg: pushed 30 deg into its upper wall, the robot keeps its
+    # distance from that wall and moves along it by |d| cos 30 deg
+    from osl_lite.geometry import Polygon
+
+    tilt = math.radians(20.0)
+    c, s = math.cos(tilt), math.sin(tilt)
+    corners = ((-5.0, -2.0), (5.0, -2.0), (5.0, 2.0), (-5.0, 2.0))
+    room = Arena.from_polygons(Polygon(tuple((c * x - s * y, s * x + c * y) for x, y in corners)))
+    start = (-s * 1.77, c * 1.77)  # 0.23 m below the upper wall, on the room's centre line
+    robot = robot_at(Pose(*start, tilt + math.radians(30.0)))
+    assert robot.step(Command(0.26, 0.0), 0.1, room)
+    dx, dy = robot.pose.x_m - start[0], robot.pose.y_m - start[1]
+    assert dx * c + dy * s == pytest.approx(0.026 * math.cos(math.radians(30.0)), abs=1e-12)
+    assert -dx * s + dy * c == pytest.approx(0.0, abs=1e-12)
 
 
 def test_non_finite_command_stops():

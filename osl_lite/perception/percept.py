@@ -17,7 +17,8 @@ False is "nothing happening": no source near, no obstacle, no plume seen, no odo
 |                | or the ±guard_narrow_deg pair < guard_narrow_m; with avoid         |
 |                | turn-in-place (the lab's controller) it is raised by those and     |
 |                | held until the front > clear_front_m and the ±turn_beam_deg pair   |
-|                | > clear_turn_m, and never while they are clear                     |
+|                | > clear_turn_m, and never while they are clear; with turn-or-cross |
+|                | (the lab's code as written) exactly while one of them fires        |
 | obstacle_close | the front < obstacle.threshold_m, or the diagonals or sides closer |
 |                | than obstacle.close_diagonal_m / close_side_m (fusion-bayes's row) |
 | plume_visible  | a box was seen and now - its capture time <= vision_hold_s (or at  |

@@ -62,6 +62,9 @@ def integrate_unicycle(pose: Pose, linear_mps: float, angular_radps: float, dt_s
     )
 
 
+SLIDE_MIN_M = 1e-9  # a slide shorter than this is a head-on push: no motion [m]
+
+
 def surface_normal(arena: Arena, x_m: float, y_m: float) -> tuple[float, float]:
     """Unit normal of the wall or obstacle edge nearest (x, y), pointing toward (x, y)."""
     edges = np.concatenate([p.edges for p in (arena.wall_polygon(), *arena.obstacle_polygons())])
@@ -106,7 +109,9 @@ class DiffDriveRobot:
             push_m = min(0.0, dx_m * nx + dy_m * ny)  # d . n, into the surface only
             dx_m, dy_m = dx_m - push_m * nx, dy_m - push_m * ny  # d' = d - min(0, d . n) n
             slid = Pose(self.pose.x_m + dx_m, self.pose.y_m + dy_m, new_pose.yaw_rad)
-            if arena.disc_collides(slid.x_m, slid.y_m, radius_m):
+            if math.hypot(dx_m, dy_m) < SLIDE_MIN_M or arena.disc_collides(
+                slid.x_m, slid.y_m, radius_m
+            ):
                 slid = Pose(self.pose.x_m, self.pose.y_m, new_pose.yaw_rad)
             moved_m = math.hypot(slid.x_m - self.pose.x_m, slid.y_m - self.pose.y_m)
             self.distance_m += moved_m
