@@ -122,3 +122,24 @@ def describe_method(method: str) -> str:
     rows = method_rows(method)
     why = method_of(method).why
     return f"{' > '.join(row.name for row in rows)}  ({why})"
+
+
+def behaviour_table_markdown() -> str:
+    """The behaviour table as Markdown (the README's): each row of the arbiter's BEHAVIOURS,
+    and per method the row's place in that method's order (1 is tried first)."""
+    methods = [m.name for m in METHOD_TABLES]
+    lines = [
+        "| id | behaviour | priority | guard | why | " + " | ".join(methods) + " |",
+        "|---|---|---|---|---|" + "---|" * len(methods),
+    ]
+    for row in BEHAVIOURS:
+        places = []
+        for name in methods:
+            ids = [r.id for r in METHODS[name]]
+            places.append(str(ids.index(row.id) + 1) if row.id in ids else "")
+        why = row.why.replace("|", "\\|")
+        lines.append(
+            f"| {row.id} | {row.name} | {row.priority} | `{row.guard.__name__}` "
+            f"| {why} | " + " | ".join(places) + " |"
+        )
+    return "\n".join(lines)

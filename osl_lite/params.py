@@ -17,7 +17,7 @@ import math
 import re
 import types
 import typing
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
 T = TypeVar("T")
@@ -270,3 +270,50 @@ def _record(value: Any, cls: type, key: str) -> Any:
             raise ConfigError(f"unknown key '{key}.{key_text(name)}': valid keys here are {valid}")
         values[name] = _convert(item, hints[name], f"{key}.{name}", fields[name])
     return _build(lambda: cls(**values), fields, key)
+
+
+# ------------------------------------------------------------- the docs' reference table
+def reference_rows(prefix: str, obj: Any) -> Iterator[str]:
+    """One Markdown row per parameter of `obj` and of its sections, keys under `prefix`:
+    `| key | default | unit | bounds | source |` (docs/configuration.md)."""
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if f.name in ("id", "description"):
+            continue
+        if dataclasses.is_dataclass(value) and not isinstance(value, tuple):
+            yield from reference_rows(f"{prefix}{f.name}.", value)
+            continue
+        meta = f.metadata
+        lo, hi = meta.get("lo"), meta.get("hi")
+        bounds = "-" if lo is None and hi is None else f"[{lo}, {hi}]"
+        yield (
+            f"| `{prefix}{f.name}` | {_cell(_default_text(value))} "
+            f"| {_cell(meta.get('unit', '')) or '-'} "
+            f"| {bounds} | {_cell(meta.get('source', '')) or '-'} |"
+        )
+
+
+def _cell(text: str) -> str:
+    """Text for a Markdown table cell: its bars escaped."""
+    return text.replace("|", "\\|")
+
+
+def _default_text(value: Any) -> str:
+    """A default as TOML would write it; a long or nested list by its length."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    if value is None:
+        return "unset"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, tuple) and (
+        len(value) > 3 or any(dataclasses.is_dataclass(v) for v in value)
+    ):
+        return f"{len(value)} items (per scenario)"
+    if isinstance(value, tuple):
+        return "[" + ", ".join(_default_text(v) for v in value) + "]"
+    if dataclasses.is_dataclass(value):
+        return type(value).__name__
+    return repr(value)

@@ -120,7 +120,7 @@ def test_results_table3_matches_the_trials_in_its_json():
     """Recomputed from per_trial, not from the summary fields the generator reads."""
     text = (ROOT / "docs" / "results.md").read_text()
     rows = table_rows(section(text, "fusion-table3"))
-    cells = json.loads((ROOT / "results" / "fusion-table3.json").read_text())["cells"]
+    cells = json.loads((ROOT / "results" / "v1" / "fusion-table3.json").read_text())["cells"]
     by_cell = {(c["scenario"], c["method"]): c for c in cells}
     assert len(rows) == len(FUSION_TABLE3.cells)
     for row, cell in zip(rows, FUSION_TABLE3.cells, strict=True):
@@ -263,7 +263,7 @@ def test_a_wrong_path_or_module_is_reported(token, complaint, check_docs):
     "token",
     [
         "osl_lite/arbiter.py",
-        "results/sensitivity/NAME.toml",
+        "results/v1/sensitivity/NAME.toml",
         "DIR/steps.csv",
         "runs/sim/",
         "osl_lite.sim.check.check_env",
@@ -301,7 +301,7 @@ def test_a_right_command_passes(check_docs):
     for code in (
         ".venv/bin/osl-lite sim --scenario fusion-turbulent-v1 --method fusion --seed 0",
         "osl-lite trials --scenario ID --method M --trials N --json out.json",
-        "osl-lite experiment trace-table2 --trials 10 --json results/trace-table2-10.json",
+        "osl-lite experiment trace-table2 --trials 10 --json results/v1/trace-table2-10.json",
         "osl-lite run [--laser PATH] [--camera none\\|INDEX]  # a comment --nothing",
         "journalctl -u osl-lite -f",
     ):

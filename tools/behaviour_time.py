@@ -68,6 +68,31 @@ def table(result: dict) -> str:
     return "\n".join(lines)
 
 
+def comparison_table(runs: list[tuple[str, dict]]) -> str:
+    """Several runs' shares side by side (docs/fusion-bayes.md): a column per (name,
+    `shares` result), a row per behaviour any of them ran; in parentheses the share in the
+    trials that did not find the source."""
+    names: list[str] = []
+    for _, run in runs:
+        names += [n for n in run["behaviours"] if n not in names]
+    header = " | ".join(f"{stem} ({run['found']}/{run['trials']} found)" for stem, run in runs)
+    lines = [f"| behaviour | {header} |", "|---|" + "---|" * len(runs)]
+    for name in names:
+        cells = []
+        for _, run in runs:
+            share = run["behaviours"].get(name)
+            if share is None:
+                cells.append("-")
+            else:
+                others = share["not_found"]
+                cells.append(
+                    f"{100 * share['all']:.1f} %"
+                    + ("" if others is None else f" (failures {100 * others:.1f} %)")
+                )
+        lines.append(f"| {name} | {' | '.join(cells)} |")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("logs", type=Path, help="folder of seedNNNN-startK.csv step logs")

@@ -36,11 +36,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import functools
 import importlib
+import importlib.util
 import json
 import re
-import statistics
 import sys
 import tomllib
 from collections.abc import Callable, Iterator
@@ -67,51 +66,26 @@ BEGIN = re.compile(r"<!-- begin generated: ([\w-]+) \(python tools/check_docs\.p
 END = "<!-- end generated: {name} -->"
 FENCE = re.compile(r"^```(\w*)\s*$")
 INLINE_CODE = re.compile(r"`([^`\n]+)`")
+MD_BAR = "\\|"  # a bar inside a Markdown table cell
 PLACEHOLDER = re.compile(r"^[A-Z][A-Z0-9_]*(\.\w+)?$|[<>*]|\.\.\.")
 
 
 # ----------------------------------------------------------------------- generated sections
-def _pct(summary: dict[str, Any]) -> str:
-    return f"{round(100 * summary['success_rate'])}%"
-
-
-def _found(summary: dict[str, Any]) -> int:
-    return summary["outcomes"].get("found", 0)
-
-
+# Each section is rendered by the module that defines its result (a `markdown_table` or
+# the like beside the code that writes the JSON); here the stored results are only read
+# and handed over.
 def _load(relative: str) -> dict[str, Any]:
     return json.loads((ROOT / relative).read_text())
 
 
-def _cells(relative: str) -> dict[tuple[str, str], dict[str, Any]]:
-    return {(c["scenario"], c["method"]): c for c in _load(relative)["cells"]}
-
-
-def _md_escape(text: str) -> str:
-    return text.replace("|", "\\|")
-
-
-def behaviour_table() -> str:
-    """The behaviour table of osl_lite/arbiter.py; a method's cell is the row's place in
-    that method's order (1 is tried first)."""
-    from osl_lite.arbiter import BEHAVIOURS
-    from osl_lite.methods import METHOD_TABLES, METHODS
-
-    methods = [m.name for m in METHOD_TABLES]
-    lines = [
-        "| id | behaviour | priority | guard | why | " + " | ".join(methods) + " |",
-        "|---|---|---|---|---|" + "---|" * len(methods),
-    ]
-    for row in BEHAVIOURS:
-        places = []
-        for name in methods:
-            ids = [r.id for r in METHODS[name]]
-            places.append(str(ids.index(row.id) + 1) if row.id in ids else "")
-        lines.append(
-            f"| {row.id} | {row.name} | {row.priority} | `{row.guard.__name__}` "
-            f"| {_md_escape(row.why)} | " + " | ".join(places) + " |"
-        )
-    return "\n".join(lines)
+def _tool(name: str) -> Any:
+    """tools/NAME.py as a module (a tool renders the JSON it writes)."""
+    path = Path(__file__).resolve().parent / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def _usage(parser: argparse.ArgumentParser) -> str:
@@ -144,72 +118,143 @@ def command_line() -> str:
     for name, sub in _subcommands().items():
         usage = _usage(sub)
         command = f"osl-lite {name} {usage}".rstrip()
-        lines.append(f"| `{_md_escape(command)}` | {helps[name]} |")
+        lines.append(f"| `{command.replace('|', MD_BAR)}` | {helps[name]} |")
     return "\n".join(lines)
 
 
-def fusion_table3(path: str = "results/fusion-table3.json", version: int = 1) -> str:
-    """001 Table 3 beside `path`, run on the -v{version} scenarios."""
-    from osl_lite.experiments import FUSION_TABLE3
+def _config_roots() -> dict[str, Any]:
+    """What a --config file's `controller.*`, `robot.*` and `scenario.*` keys set."""
+    from osl_lite.config import ControllerConfig
+    from osl_lite.hw.params import RobotIoParams
+    from osl_lite.sim.scenarios import get_scenario
 
-    experiment = FUSION_TABLE3.at_version(version)
-    ours = _cells(path)
-    label = {
-        "olfaction": "Olfaction-only",
-        "vision": "Vision-only",
-        "fusion": "Vision and Olfaction Fusion",
+    return {
+        "controller": ControllerConfig(),
+        "robot": RobotIoParams(),
+        "scenario": get_scenario("fusion-turbulent-v1"),
     }
-    lines = [
-        "| Airflow | Method | Success, paper | Success, ours | Mean time (s), paper "
-        "| Mean time (s), ours | Mean time of successes (s), ours | Distance (m), paper "
-        "| Distance (m), ours | Path efficiency, ours (median of successes) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for cell in experiment.cells:
-        paper, s = experiment.paper[cell], ours[cell]
-        efficiency = s.get("median_path_efficiency")
-        lines.append(
-            f"| {_airflow(cell[0])} | {label[cell[1]]} | {paper.successes}/{paper.trials} "
-            f"| {_found(s)}/{s['trials']} | {paper.mean_time_s:.1f} | {s['mean_time_s']:.1f} "
-            f"| {s['mean_time_success_s']:.1f} | {paper.mean_distance_m:.1f} "
-            f"| {s['mean_distance_m']:.1f} | {'-' if efficiency is None else f'{efficiency:.2f}'} |"
+
+
+def configuration_reference() -> str:
+    """Every `--config` key: controller and robot defaults, and the scenario keys."""
+    from osl_lite.params import reference_rows
+
+    lines = ["| key | default | unit | bounds | source |", "|---|---|---|---|---|"]
+    for section, obj in _config_roots().items():
+        lines.extend(reference_rows(f"{section}.", obj))
+    return "\n".join(lines)
+
+
+def _variants(folder: str) -> list[tuple[str, str, dict[str, Any]]]:
+    """(name, its settings, its results) of every NAME.toml with its NAME.json in `folder`."""
+    from osl_lite.experiment_tables import settings_text
+
+    return [
+        (
+            toml_path.stem,
+            settings_text(tomllib.loads(toml_path.read_text())),
+            _load(str(toml_path.with_suffix(".json").relative_to(ROOT))),
         )
-    return "\n".join(lines)
-
-
-def _airflow(scenario_id: str) -> str:
-    """ "Laminar" or "Turbulent" for a fusion scenario of either version."""
-    return scenario_id.split("-")[1].capitalize()
-
-
-def trace_by_plume() -> str:
-    """000 Table II (100 trials) and the unseen scenarios' success, on both plumes."""
-    from osl_lite.experiments import TRACE_METHODS, TRACE_TABLE2
-
-    runs = {
-        v: (_cells(f"{folder}/trace-table2-100.json"), _cells(f"{folder}/trace-unseen-100.json"))
-        for v, folder in ((1, "results"), (2, "results/v2"))
-    }
-    lines = [
-        "| Method | paper, Table II | Table II, -v1 | Table II, -v2 "
-        "| unseen a / b / c, -v1 | unseen a / b / c, -v2 |",
-        "|---|---|---|---|---|---|",
+        for toml_path in sorted((ROOT / folder).glob("*.toml"))
     ]
-    for method in TRACE_METHODS:
-        paper = TRACE_TABLE2.paper.get(("trace-table2-v1", method))
-        row = [
-            method,
-            f"{paper.successes}/{paper.trials}, {paper.mean_time_s:.1f} s" if paper else "-",
-        ]
-        for v, (table2, _) in runs.items():
-            c = table2[f"trace-table2-v{v}", method]
-            row.append(f"{_pct(c)}, {c['mean_time_s']:.1f} s")
-        for v, (_, unseen) in runs.items():
-            row.append(" / ".join(_pct(unseen[f"trace-unseen-{x}-v{v}", method]) for x in "abc"))
-        lines.append("| " + " | ".join(row) + " |")
-    return "\n".join(lines)
 
 
+def fusion_bayes_behaviours() -> str:
+    """tools/behaviour_time.py's shares of every JSON in results/v1/fusion-bayes-behaviours/,
+    by airflow, fusion before fusion-bayes."""
+    files = sorted(
+        (ROOT / "results/v1/fusion-bayes-behaviours").glob("*.json"),
+        key=lambda f: (f.stem.split("-")[0], len(f.stem)),
+    )
+    if not files:
+        raise ValueError("results/v1/fusion-bayes-behaviours/ holds no JSON")
+    runs = [(f.stem, json.loads(f.read_text())) for f in files]
+    return _tool("behaviour_time").comparison_table(runs)
+
+
+def _generators() -> dict[tuple[str, str], Callable[[], str]]:
+    """(file relative to the repository root, section name) -> what writes its section."""
+    from osl_lite import experiment_tables as et
+    from osl_lite.bench import detector, planners, plume, policy, serial
+    from osl_lite.bench import run as bench_run
+    from osl_lite.lab import compare
+    from osl_lite.methods import behaviour_table_markdown
+    from osl_lite.sim.plume_stats import patchiness_table
+    from osl_lite.sweep import run as sweep_run
+
+    def at(version: int, name: str) -> dict[str, Any]:
+        return _load(f"results/v{version}/{name}.json")
+
+    def bench(render: Callable[[dict], str]) -> Callable[[], str]:
+        return lambda: render(_load("results/bench.json"))
+
+    def sweep_table(name: str) -> Callable[[], str]:
+        return lambda: sweep_run.markdown_table(_load(f"results/v1/sweeps/{name}/summary.json"))
+
+    def versioned(v: int, suffix: str) -> dict[tuple[str, str], Callable[[], str]]:
+        return {
+            ("docs/results.md", f"fusion-table3{suffix}"): lambda: et.fusion_table3(
+                at(v, "fusion-table3"), v
+            ),
+            ("docs/results.md", f"fusion-targets{suffix}"): lambda: et.fusion_targets(
+                at(v, "fusion-table3"), v
+            ),
+            ("docs/results.md", f"trace-table2{suffix}"): lambda: et.trace_table2(
+                at(v, "trace-table2-10"), at(v, "trace-table2-100"), v
+            ),
+            ("docs/results.md", f"trace-unseen{suffix}"): lambda: et.trace_unseen(
+                at(v, "trace-unseen-100"), v
+            ),
+            ("docs/fusion-bayes.md", f"fusion-bayes{suffix}"): lambda: et.fusion_bayes_table(
+                at(v, "fusion-bayes"), v
+            ),
+            ("docs/fusion-bayes.md", f"fusion-bayes-targets{suffix}"): (
+                lambda: et.fusion_bayes_targets(at(v, "fusion-bayes"), v)
+            ),
+            ("docs/policies.md", f"policy-results{suffix}"): lambda: et.policy_results(
+                at(v, "trace-table2-10"), at(v, "trace-table2-100"), at(v, "trace-unseen-100"), v
+            ),
+        }
+
+    generators: dict[tuple[str, str], Callable[[], str]] = {
+        ("README.md", "behaviour-table"): behaviour_table_markdown,
+        ("README.md", "command-line"): command_line,
+        ("README.md", "results-by-plume"): lambda: et.results_by_plume(
+            {v: at(v, "fusion-table3") for v in (1, 2, 3)},
+            at(3, "lab-compare-one-fan"),
+        ),
+        ("README.md", "trace-by-plume"): lambda: et.trace_by_plume(
+            {v: (at(v, "trace-table2-100"), at(v, "trace-unseen-100")) for v in (1, 2)}
+        ),
+        ("docs/lab.md", "lab-compare-one-fan"): lambda: compare.markdown_table(
+            at(3, "lab-compare-one-fan")
+        ),
+        ("docs/plume.md", "arena-patchiness"): lambda: patchiness_table(
+            [at(int(s[-1]), f"plume-stats-{s}") for s in ARENA_STATS]
+        ),
+        ("docs/results.md", "fusion-sensitivity"): lambda: et.fusion_sensitivity(
+            at(1, "fusion-table3"), _variants("results/v1/sensitivity")
+        ),
+        ("docs/results.md", "trace-sensitivity"): lambda: et.trace_sensitivity(
+            at(1, "trace-unseen-100"), _variants("results/v1/trace-sensitivity")
+        ),
+        ("docs/fusion-bayes.md", "fusion-bayes-behaviours"): fusion_bayes_behaviours,
+        ("docs/configuration.md", "configuration-reference"): configuration_reference,
+        ("docs/benchmarks.md", "bench-controller"): bench(bench_run.markdown_table),
+        ("docs/benchmarks.md", "bench-planners"): bench(planners.markdown_table),
+        ("docs/benchmarks.md", "bench-serial"): bench(serial.markdown_table),
+        ("docs/benchmarks.md", "bench-plume"): bench(plume.markdown_table),
+        ("docs/benchmarks.md", "bench-policy"): bench(policy.markdown_table),
+        ("docs/benchmarks.md", "bench-detector"): bench(detector.markdown_table),
+    }
+    for name in ("fusion-bayes-parts", "fusion-bayes-map"):
+        generators["docs/fusion-bayes.md", f"sweep-{name}"] = sweep_table(name)
+    for v in (1, 2):  # the same tables of each scenario version; -v1's sections unsuffixed
+        generators.update(versioned(v, "" if v == 1 else f"-v{v}"))
+    return generators
+
+
+# the arenas of docs/plume.md's patchiness table (results/vN/plume-stats-ID.json)
 ARENA_STATS = (
     "fusion-laminar-v1",
     "fusion-laminar-v2",
@@ -218,755 +263,7 @@ ARENA_STATS = (
     "trace-table2-v1",
     "trace-table2-v2",
 )
-
-
-def _span(points: list[dict[str, Any]], key: str, digits: int) -> str:
-    """min-max of one statistic over the points."""
-    values = [p[key] for p in points]
-    return f"{min(values):.{digits}f}-{max(values):.{digits}f}"
-
-
-def arena_patchiness() -> str:
-    """How patchy each arena's plume is, from results/plume-stats-ID.json (`osl-lite
-    plume-stats --scenario ID`): the three probes on the source-to-start-0 line, then the
-    starts."""
-    lines = [
-        "| scenario | intermittency at 25 / 50 / 75 % of the way to start 0 "
-        "| intermittency at the starts | wind direction std at the starts (deg) "
-        "| mean C at the starts / C(25 %) |",
-        "|---|---|---|---|---|",
-    ]
-    for scenario_id in ARENA_STATS:
-        points = _load(f"results/plume-stats-{scenario_id}.json")["points"]
-        line, starts = points[:3], points[3:]
-        span = functools.partial(_span, starts)
-
-        on_line = " / ".join(f"{p['intermittency']:.2f}" for p in line)
-        lines.append(
-            f"| {scenario_id} | {on_line} "
-            f"| {span('intermittency', 2)} | {span('wind_direction_std_deg', 0)} "
-            f"| {span('mean_c_norm', 2)} |"
-        )
-    return "\n".join(lines)
-
-
-def results_by_plume() -> str:
-    """001 Table 3: the paper, the lab's own one-fan runs, and ours on -v1, -v2 and -v3."""
-    from osl_lite.experiments import FUSION_TABLE3
-
-    v1 = _cells("results/fusion-table3.json")
-    v2 = _cells("results/v2/fusion-table3.json")
-    v3 = _cells("results/v3/fusion-table3.json")
-    lab_runs = {c["method"]: c["lab"] for c in _load(LAB_COMPARE)["cells"]}
-    lines = [
-        "| Airflow | Method | paper: success, mean time | the lab's runs, one fan, 120 s "
-        "| ours, -v1 wind | ours, -v2 meander | ours, -v3 the lab's arena |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for cell in FUSION_TABLE3.cells:
-        paper = FUSION_TABLE3.paper[cell]
-        base = cell[0].removesuffix("-v1")
-        a, b, c = v1[cell], v2[(base + "-v2", cell[1])], v3[(base + "-v3", cell[1])]
-        lab = lab_runs.get(cell[1]) if "laminar" in cell[0] else None
-        lab_text = (
-            "held back"
-            if lab is None
-            else f"{lab['successes']}/{lab['runs']}, {lab['mean_time_s']:.1f} s"
-        )
-        lines.append(
-            f"| {_airflow(cell[0])} | {cell[1]} | {paper.successes}/{paper.trials}, "
-            f"{paper.mean_time_s:.1f} s | {lab_text} | {_pct(a)}, {a['mean_time_s']:.1f} s "
-            f"| {_pct(b)}, {b['mean_time_s']:.1f} s | {_pct(c)}, {c['mean_time_s']:.1f} s |"
-        )
-    return "\n".join(lines)
-
-
-LAB_COMPARE = "results/v3/lab-compare-one-fan.json"
-# issue 21's targets on the one-fan runs: success within 0.15, mean time within 15 %,
-# fusion's shares within 10 points, occupancy overlap at least 0.55
-LAB_TARGETS = {"success": 0.15, "time": 0.15, "share_points": 10, "overlap": 0.55}
-
-
-def lab_compare_table() -> str:
-    """`osl-lite lab-compare` on the one-fan runs, -v3 and the lab's profile, per cell."""
-    data = _load(LAB_COMPARE)
-    lines = [
-        "| method | success, lab | sim | mean time [s], lab | sim | mean path [m], lab | sim "
-        "| shares V / A / O / C [%], lab | sim | occupancy overlap | lab's two halves "
-        "| targets met |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    names = ("vision", "obstacle-avoid", "olfaction", "crosswind")
-
-    def shares(side: dict) -> str:
-        return " / ".join(f"{100 * side['behaviour_shares'].get(n, 0.0):.0f}" for n in names)
-
-    for cell in data["cells"]:
-        lab, sim = cell["lab"], cell["sim"]
-        met = [
-            abs(sim["success_rate"] - lab["success_rate"]) <= LAB_TARGETS["success"],
-            abs(sim["mean_time_s"] / lab["mean_time_s"] - 1.0) <= LAB_TARGETS["time"],
-            cell["occupancy_overlap"] >= LAB_TARGETS["overlap"],
-        ]
-        if cell["method"] == "fusion":
-            met.append(
-                all(
-                    abs(sim["behaviour_shares"].get(n, 0.0) - lab["behaviour_shares"].get(n, 0.0))
-                    <= LAB_TARGETS["share_points"] / 100
-                    for n in names
-                )
-            )
-        lines.append(
-            f"| {cell['method']} | {lab['successes']}/{lab['runs']} "
-            f"| {sim['successes']}/{sim['runs']} | {lab['mean_time_s']:.1f} "
-            f"| {sim['mean_time_s']:.1f} | {lab['mean_path_m']:.2f} | {sim['mean_path_m']:.2f} "
-            f"| {shares(lab)} | {shares(sim)} | {cell['occupancy_overlap']:.2f} "
-            f"| {cell['lab_halves_overlap']:.2f} | {sum(met)} of {len(met)} |"
-        )
-    return "\n".join(lines)
-
-
-_FUSION_LABEL = {
-    "olfaction": "Olfaction-only",
-    "vision": "Vision-only",
-    "fusion": "Vision and Olfaction Fusion",
-    "fusion-bayes": "fusion-bayes (beyond the papers)",
-}
-
-
-def fusion_bayes_table(path: str = "results/fusion-bayes.json", version: int = 1) -> str:
-    """fusion-bayes beside 001's three methods and Table 3, from `path` (-v{version})."""
-    from osl_lite.experiments import FUSION_BAYES
-
-    experiment = FUSION_BAYES.at_version(version)
-    ours = _cells(path)
-    lines = [
-        "| Airflow | Method | Success, paper | Success, ours | Mean time (s), paper "
-        "| Mean time (s), ours | Mean time of successes (s) | Distance (m) "
-        "| Path efficiency (median of successes) | Outcomes |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for cell in experiment.cells:
-        paper, s = experiment.paper.get(cell), ours[cell]
-        efficiency = s.get("median_path_efficiency")
-        success_time = s["mean_time_success_s"]
-        outcomes = ", ".join(f"{k} {v}" for k, v in s["outcomes"].items() if v)
-        lines.append(
-            f"| {_airflow(cell[0])} | {_FUSION_LABEL[cell[1]]} "
-            f"| {f'{paper.successes}/{paper.trials}' if paper else '-'} "
-            f"| {_found(s)}/{s['trials']} | {f'{paper.mean_time_s:.1f}' if paper else '-'} "
-            f"| {s['mean_time_s']:.1f} | {'-' if success_time is None else f'{success_time:.1f}'} "
-            f"| {s['mean_distance_m']:.1f} | {'-' if efficiency is None else f'{efficiency:.2f}'} "
-            f"| {outcomes} |"
-        )
-    return "\n".join(lines)
-
-
-# The targets of the issue that asked for fusion-bayes.
-FUSION_BAYES_SUCCESS_PERCENT = 98
-FUSION_BAYES_TIME_CUT = 0.20  # mean search time at least 20 % below fusion's
-FUSION_BAYES_EFFICIENCY = 0.75  # median path efficiency of the successes
-
-
-def fusion_bayes_targets(path: str = "results/fusion-bayes.json", version: int = 1) -> str:
-    """The targets of fusion-bayes, answered from `path` (-v{version})."""
-    ours = _cells(path)
-    success, speed, efficiency = [], [], []
-    for scenario in (f"fusion-laminar-v{version}", f"fusion-turbulent-v{version}"):
-        fb, f = ours[scenario, "fusion-bayes"], ours[scenario, "fusion"]
-        word = _airflow(scenario).lower()
-        rate = round(100 * fb["success_rate"])
-        short = FUSION_BAYES_SUCCESS_PERCENT - rate
-        success.append(
-            f"{word} {'yes' if short <= 0 else 'no'} ({rate}%"
-            + ("" if short <= 0 else f", {short} points short")
-            + ")"
-        )
-        cut = 1.0 - fb["mean_time_s"] / f["mean_time_s"]
-        speed.append(
-            f"{word} {'yes' if cut >= FUSION_BAYES_TIME_CUT else 'no'} "
-            f"({fb['mean_time_s']:.1f} s vs {f['mean_time_s']:.1f} s: {100 * cut:.0f} % below)"
-        )
-        e = fb["median_path_efficiency"]
-        efficiency.append(f"{word} {'yes' if e >= FUSION_BAYES_EFFICIENCY else 'no'} ({e:.2f})")
-    return "\n".join(
-        [
-            "| target | reached? |",
-            "|---|---|",
-            f"| success at least {FUSION_BAYES_SUCCESS_PERCENT} % in both airflows "
-            f"| {'; '.join(success)} |",
-            f"| mean search time at least {100 * FUSION_BAYES_TIME_CUT:.0f} % below fusion's, "
-            f"both airflows | {'; '.join(speed)} |",
-            f"| median path efficiency at least {FUSION_BAYES_EFFICIENCY} "
-            f"| {'; '.join(efficiency)} |",
-        ]
-    )
-
-
-def fusion_bayes_behaviours() -> str:
-    """Each behaviour's share of the steps (tools/behaviour_time.py), per results file in
-    results/fusion-bayes-behaviours/."""
-    # by airflow, fusion before fusion-bayes
-    files = sorted(
-        (ROOT / "results/fusion-bayes-behaviours").glob("*.json"),
-        key=lambda f: (f.stem.split("-")[0], len(f.stem)),
-    )
-    if not files:
-        raise ValueError("results/fusion-bayes-behaviours/ holds no JSON")
-    runs = [(f.stem, json.loads(f.read_text())) for f in files]
-    names: list[str] = []
-    for _, run in runs:
-        names += [n for n in run["behaviours"] if n not in names]
-    header = " | ".join(f"{stem} ({run['found']}/{run['trials']} found)" for stem, run in runs)
-    lines = [f"| behaviour | {header} |", "|---|" + "---|" * len(runs)]
-    for name in names:
-        cells = []
-        for _, run in runs:
-            share = run["behaviours"].get(name)
-            if share is None:
-                cells.append("-")
-            else:
-                others = share["not_found"]
-                cells.append(
-                    f"{100 * share['all']:.1f} %"
-                    + ("" if others is None else f" (failures {100 * others:.1f} %)")
-                )
-        lines.append(f"| {name} | {' | '.join(cells)} |")
-    return "\n".join(lines)
-
-
-def _override_text(value: Any) -> str:
-    if isinstance(value, dict):
-        return ", ".join(f"{k} {_override_text(v)}" for k, v in value.items())
-    return json.dumps(value) if not isinstance(value, bool) else str(value).lower()
-
-
-def _sweep_table(name: str) -> str:
-    """One row per cell of results/sweeps/NAME/summary.json: its grid values, per airflow."""
-    summary = _load(f"results/sweeps/{name}/summary.json")
-    keys = list(summary["cells"][0]["overrides"])
-    by_point: dict[str, dict[str, dict[str, Any]]] = {}
-    for cell in summary["cells"]:
-        point = " | ".join(_override_text(cell["overrides"][k]) for k in keys)
-        by_point.setdefault(point, {})[cell["scenario"]] = cell
-    scenarios = list(dict.fromkeys(c["scenario"] for c in summary["cells"]))
-    header = " | ".join(f"{_airflow(sc)}: success, mean time, efficiency" for sc in scenarios)
-    lines = [
-        f"| {' | '.join(f'`{k}`' for k in keys)} | {header} |",
-        "|" + "---|" * (len(keys) + len(scenarios)),
-    ]
-    for point, cells in by_point.items():
-        values = []
-        for sc in scenarios:
-            c = cells[sc]
-            e = c["median_path_efficiency"]
-            values.append(
-                f"{_found(c)}/{c['trials']}, {c['mean_time_s']:.1f} s, "
-                f"{'-' if e is None else f'{e:.2f}'}"
-            )
-        lines.append(f"| {point} | {' | '.join(values)} |")
-    return "\n".join(lines)
-
-
-def policy_results(folder: str = "results", version: int = 1) -> str:
-    """The experts and their networks on Table II (10 and 100 trials) and the unseen
-    scenarios at scenario version `version`, from the JSON in `folder` (results/: behind
-    docs/results.md, -v1; results/v2/: -v2): found / trials, mean time (s)."""
-    from osl_lite.experiments import TRACE_METHODS
-
-    v = f"v{version}"
-    runs = [
-        (f"trace-table2-{v}, 10 trials", f"{folder}/trace-table2-10.json", f"trace-table2-{v}"),
-        (f"trace-table2-{v}, 100 trials", f"{folder}/trace-table2-100.json", f"trace-table2-{v}"),
-    ] + [
-        (
-            f"trace-unseen-{x}-{v}, 100 trials",
-            f"{folder}/trace-unseen-100.json",
-            f"trace-unseen-{x}-{v}",
-        )
-        for x in "abc"
-    ]
-    lines = [
-        f"| cell | {' | '.join(TRACE_METHODS)} |",
-        "|---|" + "---|" * len(TRACE_METHODS),
-    ]
-    for label, path, scenario in runs:
-        cells = _cells(path)
-        values = " | ".join(
-            f"{_found(cells[scenario, m])}/{cells[scenario, m]['trials']}, "
-            f"{cells[scenario, m]['mean_time_s']:.1f}"
-            for m in TRACE_METHODS
-        )
-        lines.append(f"| {label} | {values} |")
-    return "\n".join(lines)
-
-
-def _settings(toml_path: Path) -> str:
-    """`a.b.c = value` for every value a variant's TOML file sets."""
-
-    def leaves(prefix: str, table: dict[str, Any]) -> Iterator[str]:
-        for key, value in table.items():
-            if isinstance(value, dict):
-                yield from leaves(f"{prefix}{key}.", value)
-            else:
-                shown = json.dumps(value) if not isinstance(value, bool) else str(value).lower()
-                yield f"`{prefix}{key} = {shown}`"
-
-    return ", ".join(leaves("", tomllib.loads(toml_path.read_text())))
-
-
-def _variants(folder: str) -> list[tuple[str, str, dict[tuple[str, str], dict[str, Any]]]]:
-    """(name, settings, cells) of every NAME.toml with its NAME.json in `folder`."""
-    out = []
-    for toml_path in sorted((ROOT / folder).glob("*.toml")):
-        json_path = toml_path.with_suffix(".json")
-        out.append(
-            (
-                toml_path.stem,
-                _settings(toml_path),
-                _cells(str(json_path.relative_to(ROOT))),
-            )
-        )
-    return out
-
-
-# The foundation issue's targets for the paper's tables [%].
-FUSION_TARGET_PERCENT = 95
-UNSEEN_TARGET_PERCENT = 90
-
-
-def fusion_targets(path: str = "results/fusion-table3.json", version: int = 1) -> str:
-    """What the foundation issue asks of Table 3, answered from `path` (-v{version})."""
-    ours = _cells(path)
-    airflows = (f"fusion-laminar-v{version}", f"fusion-turbulent-v{version}")
-
-    def rate(scenario: str, method: str) -> int:
-        return round(100 * ours[scenario, method]["success_rate"])
-
-    def time(scenario: str, method: str) -> float:
-        return ours[scenario, method]["mean_time_s"]
-
-    def word(scenario: str) -> str:
-        return scenario.split("-")[1]
-
-    success, speed, target = [], [], []
-    for sc in airflows:
-        f, o, v = rate(sc, "fusion"), rate(sc, "olfaction"), rate(sc, "vision")
-        verdict = "yes" if f > max(o, v) else "tied" if f == max(o, v) else "no"
-        success.append(f"{word(sc)} {verdict} ({f}% vs {o}% and {v}%)")
-        tf, to, tv = time(sc, "fusion"), time(sc, "olfaction"), time(sc, "vision")
-        verdict = "yes" if tf < min(to, tv) else "no"
-        speed.append(f"{word(sc)} {verdict} ({tf:.1f} s vs {to:.1f} and {tv:.1f})")
-        short = FUSION_TARGET_PERCENT - f
-        target.append(
-            f"{word(sc)} yes ({f}%)"
-            if short <= 0
-            else f"{word(sc)} no ({f}%, {short} points short)"
-        )
-    lam, tur = airflows
-    worse = rate(tur, "olfaction") < rate(lam, "olfaction") and time(tur, "olfaction") > time(
-        lam, "olfaction"
-    )
-    return "\n".join(
-        [
-            "| target | reached? |",
-            "|---|---|",
-            "| fusion ahead of olfaction-only and vision-only on success rate, both airflows "
-            f"| {'; '.join(success)} |",
-            f"| fusion ahead on mean search time, both airflows | {'; '.join(speed)} |",
-            "| olfaction-only worse in turbulent than in laminar airflow "
-            f"| {'yes' if worse else 'no'} ({rate(tur, 'olfaction')}% vs "
-            f"{rate(lam, 'olfaction')}% success, {time(tur, 'olfaction'):.1f} vs "
-            f"{time(lam, 'olfaction'):.1f} s) |",
-            f"| fusion success at least {FUSION_TARGET_PERCENT} % in both airflows "
-            f"| {'; '.join(target)} |",
-        ]
-    )
-
-
-def fusion_sensitivity() -> str:
-    """Success and mean search time per Table 3 cell, as shipped and per variant."""
-    from osl_lite.experiments import FUSION_TABLE3
-
-    header = " | ".join(
-        f"{scenario.split('-')[1]} {method}" for scenario, method in FUSION_TABLE3.cells
-    )
-    lines = [f"| variant | setting | {header} |", "|---|---|" + "---|" * len(FUSION_TABLE3.cells)]
-    rows = [("as shipped", "-", _cells("results/fusion-table3.json"))]
-    rows += _variants("results/sensitivity")
-    for name, setting, cells in rows:
-        values = " | ".join(
-            f"{_pct(cells[c])}, {cells[c]['mean_time_s']:.0f} s" for c in FUSION_TABLE3.cells
-        )
-        lines.append(f"| {name} | {setting} | {values} |")
-    return "\n".join(lines)
-
-
-def _per_start_means(summary: dict[str, Any], successes_only: bool) -> list[float]:
-    by_start: dict[int, list[float]] = {}
-    for trial in summary["per_trial"]:
-        if successes_only and trial["outcome"] != "found":
-            continue
-        by_start.setdefault(trial["start"], []).append(trial["time_s"])
-    return [statistics.mean(by_start[k]) for k in sorted(by_start)]
-
-
-def trace_table2(folder: str = "results", version: int = 1) -> str:
-    """000 Table II beside FOLDER/trace-table2-10.json and FOLDER/trace-table2-100.json,
-    run on the -v{version} scenarios."""
-    from osl_lite.experiments import TRACE_TABLE2
-
-    experiment = TRACE_TABLE2.at_version(version)
-    ten = _cells(f"{folder}/trace-table2-10.json")
-    hundred = _cells(f"{folder}/trace-table2-100.json")
-    label = {
-        "moth": "Moth-inspired",
-        "bayes": "Bayesian-inference",
-        "fnn-moth": "FNN-Moth",
-        "lstm-moth": "LSTM-Moth",
-    }
-    # the cells the paper has a row for and the results hold (the Bayesian networks have none)
-    shown = [c for c in experiment.cells if c in experiment.paper and c in ten and c in hundred]
-    lines = [
-        "| Method | Success, paper | Success, ours 10 / 100 | Mean time (s), paper "
-        "| Mean time (s), ours 10 / 100 | Std (s), paper | Std (s), ours 10 / 100 "
-        "| Mean time per start (s), paper | Mean time per start (s), ours 100 |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
-    for cell in shown:
-        paper, a, b = experiment.paper[cell], ten[cell], hundred[cell]
-        half = len(paper.test_times_s) // 2
-        paper_starts = (
-            statistics.mean(paper.test_times_s[:half]),
-            statistics.mean(paper.test_times_s[half:]),
-        )
-        all_found = _found(b) == b["trials"]
-        ours_starts = _per_start_means(b, successes_only=not all_found)
-        lines.append(
-            f"| {label[cell[1]]} | {paper.successes}/{paper.trials} "
-            f"| {_found(a)}/{a['trials']}, {_found(b)}/{b['trials']} "
-            f"| {paper.mean_time_s:.1f} | {a['mean_time_s']:.1f}, {b['mean_time_s']:.1f} "
-            f"| {paper.std_time_s:.1f} | {a['std_time_s']:.1f}, {b['std_time_s']:.1f} "
-            f"| {paper_starts[0]:.1f}, {paper_starts[1]:.1f} "
-            f"| {', '.join(f'{t:.1f}' for t in ours_starts)}"
-            f"{'' if all_found else ' (successes)'} |"
-        )
-    lines.append("")
-    for cell in shown:
-        b = hundred[cell]
-        if _found(b) < b["trials"]:
-            lines.append(
-                f"{cell[1].capitalize()}'s {_found(b)} successes of {b['trials']} average "
-                f"{b['mean_time_success_s']:.1f} s, std {b['std_time_success_s']:.1f}."
-            )
-    excess = "; ".join(
-        f"{cell[1]} {ten[cell]['mean_time_s'] - experiment.paper[cell].mean_time_s:+.1f} s "
-        f"(10 trials), {hundred[cell]['mean_time_s'] - experiment.paper[cell].mean_time_s:+.1f}"
-        " s (100)"
-        for cell in shown
-    )
-    lines.append(f"Our mean time minus the paper's: {excess}.")
-    return "\n".join(lines)
-
-
-def trace_unseen(path: str = "results/trace-unseen-100.json", version: int = 1) -> str:
-    """The experts in 000's unseen environments, from `path` (-v{version})."""
-    from osl_lite.experiments import TRACE_UNSEEN
-    from osl_lite.sim.scenarios import get_scenario
-
-    cells = _cells(path)
-    shown = [
-        c for c in TRACE_UNSEEN.at_version(version).cells if c in cells
-    ]  # the methods the results hold
-    scenarios = sorted({scenario for scenario, _ in shown})
-    methods = sorted({m for _, m in shown}, key=[m for _, m in shown].index)
-    lines = [
-        "| Scenario | " + " | ".join(f"{m}: success, mean time (s)" for m in methods) + " |",
-        "|---|" + "---|" * len(methods),
-    ]
-    for scenario in scenarios:
-        values = " | ".join(
-            f"{_found(cells[scenario, m])}/{cells[scenario, m]['trials']}, "
-            f"{cells[scenario, m]['mean_time_s']:.1f}"
-            for m in methods
-        )
-        lines.append(f"| {scenario}: {get_scenario(scenario).description} | {values} |")
-    rates = [round(100 * cells[c]["success_rate"]) for c in shown if c[1] in ("moth", "bayes")]
-    met = sum(rate >= UNSEEN_TARGET_PERCENT for rate in rates)
-    lines.append("")
-    lines.append(
-        f"Success per cell: {min(rates)}-{max(rates)} %; at least {UNSEEN_TARGET_PERCENT} % "
-        f"(the issue's target) in {met} of {len(rates)} cells of the experts."
-    )
-    return "\n".join(lines)
-
-
-def trace_sensitivity() -> str:
-    """Success per unseen cell, as shipped and per variant in results/trace-sensitivity/."""
-    from osl_lite.experiments import TRACE_UNSEEN
-
-    rows = [("as shipped", "-", _cells("results/trace-unseen-100.json"))]
-    rows += _variants("results/trace-sensitivity")
-    # the experts' cells: the variants change the experts' settings only
-    shown = [c for c in TRACE_UNSEEN.cells if all(c in cells for _, _, cells in rows)]
-    header = " | ".join(f"{scenario.split('-')[2]} {method}" for scenario, method in shown)
-    lines = [f"| variant | setting | {header} |", "|---|---|" + "---|" * len(shown)]
-    for name, setting, cells in rows:
-        values = " | ".join(_pct(cells[c]) for c in shown)
-        lines.append(f"| {name} | {setting} | {values} |")
-    return "\n".join(lines)
-
-
-def _p(stats: dict[str, Any], keys: tuple[str, ...], unit: str, digits: int = 0) -> str:
-    return " / ".join(f"{stats[k]:.{digits}f}" for k in keys) + f" {unit}"
-
-
-def _sci(value: float) -> str:
-    """7.6e-4, as the paper-style tables write it (not Python's 7.6e-04)."""
-    mantissa, exponent = f"{value:.1e}".split("e")
-    return f"{mantissa}e{int(exponent)}"
-
-
-def bench_controller() -> str:
-    """The controller and simulator figures of results/bench.json."""
-    bench = _load("results/bench.json")
-    step = bench["controller_step_us"]
-    trials = bench["sim_trials"]
-    machine = bench["machine"]
-    return "\n".join(
-        [
-            f"Measured on {machine['cpu']}, {machine['cores']} cores, Python {machine['python']}:",
-            "",
-            "| figure | target | measured |",
-            "|---|---|---|",
-            f"| `controller_step_us` p50 / p99 / max (whole {trials['method']} step without "
-            f"vision inference, {step['samples']:,} steps) | p99 <= 200 us "
-            f"| {step['p50']:.1f} / {step['p99']:.1f} / {step['max']:.0f} us |",
-            f"| `sim_realtime_factor` ({len(trials['seeds'])} {trials['method']} trials "
-            "on one core, "
-            f"{trials['scenario']}: simulated s "
-            f"per wall s; {trials['simulated_s']} simulated s in {trials['wall_s']} s) | >= 100 "
-            f"| {bench['sim_realtime_factor']:.0f} |",
-        ]
-    )
-
-
-def bench_planners() -> str:
-    """The fixed-point grid and expert-step figures of results/bench.json."""
-    bench = _load("results/bench.json")
-    grid = bench["source_grid"]
-    d, x4 = grid["default"], grid["x4"]
-    mem = d["memory"]
-    keys = ("p50", "p99", "max")
-    return "\n".join(
-        [
-            "| figure | target | measured |",
-            "|---|---|---|",
-            f"| map update, default grid ({d['cells']} cells of {d['cell_m']} m, "
-            f"{d['window']} s window, Q{d['q_log']}): fixed-point p50 / p99 / max "
-            f"| p99 <= 1 ms | {_p(d['fixed_update_us'], keys, 'us')} |",
-            f"| the same, float64 reference, same run | fixed no slower "
-            f"| {_p(d['float_update_us'], keys, 'us')} |",
-            f"| map update, four times the cells ({x4['cells']} of {x4['cell_m']} m): "
-            f"fixed / float64 p50, p99 | - "
-            f"| {x4['fixed_update_us']['p50']:.0f}, {x4['fixed_update_us']['p99']:.0f} / "
-            f"{x4['float_update_us']['p50']:.0f}, {x4['float_update_us']['p99']:.0f} us |",
-            f"| max_i \\|P_fixed - P_float\\| over the {d['fixed_update_us']['samples']} "
-            f"benchmark updates (default / x4) | <= 1.5e-3, the bound "
-            f"`tests/test_source_grid.py` checks "
-            f"| {_sci(d['max_abs_error'])} / {_sci(x4['max_abs_error'])} |",
-            f"| memory over {mem['updates']} fixed-point updates: traced growth, peak-RSS "
-            f"growth (transient peak within an update) | flat "
-            f"| {mem['traced_growth_bytes']} B, {mem['peak_rss_growth_bytes']} B "
-            f"({mem['traced_peak_above_start_bytes'] / 1000:.0f} kB) |",
-            "| `moth_step_us` p50 / p99 (whole controller step, "
-            f"{bench['planner_steps']['scenario']}"
-            f" trials, {bench['moth_step_us']['samples']} steps) | - "
-            f"| {_p(bench['moth_step_us'], ('p50', 'p99'), 'us')} |",
-            f"| `bayes_step_us` p50 / p99 (a map update every 10th step, "
-            f"{bench['bayes_step_us']['samples']} steps) | - "
-            f"| {_p(bench['bayes_step_us'], ('p50', 'p99'), 'us')} |",
-        ]
-    )
-
-
-def bench_serial() -> str:
-    """The serial figures of results/bench.json."""
-    serial = _load("results/bench.json")["serial"]
-    latency = serial["loop_latency_ms"]
-    search = latency["search"]
-    return "\n".join(
-        [
-            "| figure | target | measured |",
-            "|---|---|---|",
-            "| `decode_frames_per_s`: Sample frames through the board decoder (COBS, CRC, "
-            f"codec), 4096-byte reads | >= 50,000 | {serial['decode_frames_per_s']:,} |",
-            "| `loop_latency_ms` p50 / p99 / max: sample written by the emulated board to the "
-            f"velocity command arriving at the emulated OpenCR ({latency['samples']} samples, "
-            f"a {search['method']} search on {search['scenario']}, emulator in its own process) "
-            f"| p99 <= 5 ms | {_p(latency, ('p50', 'p99', 'max'), 'ms', 2)} |",
-        ]
-    )
-
-
-def bench_plume() -> str:
-    """The plume figures of results/bench.json (issue 9's targets)."""
-    plume = _load("results/bench.json")["plume"]
-    rows = ["| figure | target | measured |", "|---|---|---|"]
-    for puffs, step in plume["step_us"].items():
-        rows.append(
-            f"| `step_us.{puffs}` p50 / p99 / max: one plume step, meandering wind included "
-            f"({step['live_puffs']:,} live puffs) | - | {_p(step, ('p50', 'p99', 'max'), 'us', 0)} |"
-        )
-    field = plume["field_ms"]
-    rows.append(
-        f"| `field_ms` p50 / p99 / max: {field['points']:,} query points at "
-        f"{field['live_puffs']:,} puffs | milliseconds | {_p(field, ('p50', 'p99', 'max'), 'ms', 2)} |"
-    )
-    return "\n".join(rows)
-
-
-def bench_policy() -> str:
-    """The learned policies' query times in results/bench.json (issue 11's targets)."""
-    policy = _load("results/bench.json")["policy"]
-    rows = ["| figure | target | measured |", "|---|---|---|"]
-    targets = {"fnn_us": "p99 <= 50 us", "lstm_us": "p99 <= 100 us"}
-    for key in ("fnn_us", "lstm_us", "numpy_fnn_us", "numpy_lstm_us", "memory_us"):
-        if key not in policy:  # memory_us: from the bench of session 8 on
-            continue
-        rows.append(
-            f"| `{key}` p50 / p99 / max ({policy[key]['samples']:,} queries) | "
-            f"{targets.get(key, '-')} | {_p(policy[key], ('p50', 'p99', 'max'), 'us', 1)} |"
-        )
-    return "\n".join(rows)
-
-
-def bench_detector() -> str:
-    """The plume detector's latency in results/bench.json (issue 10's target)."""
-    rows = [
-        "| model | input (h x w) | threads | detect_ms p50 / p99 | target |",
-        "|---|---|---|---|---|",
-    ]
-    for entry in _load("results/bench.json")["detector"]:
-        h, w = entry["input_size"]
-        shipped = entry["model"].endswith(".onnx")  # the YOLOv8n-sized entries have no target
-        target = "p99 <= 15 ms" if shipped and entry["threads"] == 1 else "-"
-        measured = (
-            f"skipped: {entry['skipped']}"
-            if "skipped" in entry
-            else _p(entry["detect_ms"], ("p50", "p99"), "ms", 2)
-        )
-        rows.append(
-            f"| `{entry['model']}` | {h} x {w} | {entry['threads']} | {measured} | {target} |"
-        )
-    return "\n".join(rows)
-
-
-def configuration_reference() -> str:
-    """Every `--config` key: controller and robot defaults, and the scenario keys."""
-    from osl_lite.config import ControllerConfig
-    from osl_lite.hw.params import RobotIoParams
-    from osl_lite.sim.scenarios import get_scenario
-
-    lines = [
-        "| key | default | unit | bounds | source |",
-        "|---|---|---|---|---|",
-    ]
-    for prefix, obj in (
-        ("controller.", ControllerConfig()),
-        ("robot.", RobotIoParams()),
-        ("scenario.", get_scenario("fusion-turbulent-v1")),
-    ):
-        lines.extend(_config_rows(prefix, obj))
-    return "\n".join(lines)
-
-
-def _config_rows(prefix: str, obj: Any) -> Iterator[str]:
-    for f in dataclasses.fields(obj):
-        value = getattr(obj, f.name)
-        if f.name in ("id", "description"):
-            continue
-        if dataclasses.is_dataclass(value) and not isinstance(value, tuple):
-            yield from _config_rows(f"{prefix}{f.name}.", value)
-            continue
-        meta = f.metadata
-        lo, hi = meta.get("lo"), meta.get("hi")
-        bounds = "-" if lo is None and hi is None else f"[{lo}, {hi}]"
-        shown = _toml_value(value)
-        yield (
-            f"| `{prefix}{f.name}` | {_md_escape(shown)} "
-            f"| {_md_escape(meta.get('unit', '')) or '-'} "
-            f"| {bounds} | {_md_escape(meta.get('source', '')) or '-'} |"
-        )
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return str(value).lower()
-    if value is None:
-        return "unset"
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    if isinstance(value, tuple) and (
-        len(value) > 3 or any(dataclasses.is_dataclass(v) for v in value)
-    ):
-        return f"{len(value)} items (per scenario)"
-    if isinstance(value, tuple):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    if dataclasses.is_dataclass(value):
-        return type(value).__name__
-    return repr(value)
-
-
-# (file relative to the repository root, section name) -> generator
-GENERATORS: dict[tuple[str, str], Callable[[], str]] = {
-    ("README.md", "behaviour-table"): behaviour_table,
-    ("README.md", "command-line"): command_line,
-    ("docs/results.md", "fusion-table3"): fusion_table3,
-    ("docs/results.md", "fusion-targets"): fusion_targets,
-    ("docs/results.md", "fusion-table3-v2"): lambda: fusion_table3(
-        "results/v2/fusion-table3.json", 2
-    ),
-    ("docs/results.md", "fusion-targets-v2"): lambda: fusion_targets(
-        "results/v2/fusion-table3.json", 2
-    ),
-    ("README.md", "results-by-plume"): results_by_plume,
-    ("README.md", "trace-by-plume"): trace_by_plume,
-    ("docs/results.md", "trace-table2-v2"): lambda: trace_table2("results/v2", 2),
-    ("docs/lab.md", "lab-compare-one-fan"): lab_compare_table,
-    ("docs/results.md", "trace-unseen-v2"): lambda: trace_unseen(
-        "results/v2/trace-unseen-100.json", 2
-    ),
-    ("docs/plume.md", "arena-patchiness"): arena_patchiness,
-    ("docs/results.md", "fusion-sensitivity"): fusion_sensitivity,
-    ("docs/fusion-bayes.md", "fusion-bayes"): fusion_bayes_table,
-    ("docs/fusion-bayes.md", "fusion-bayes-targets"): fusion_bayes_targets,
-    ("docs/fusion-bayes.md", "fusion-bayes-v2"): lambda: fusion_bayes_table(
-        "results/v2/fusion-bayes.json", 2
-    ),
-    ("docs/fusion-bayes.md", "fusion-bayes-targets-v2"): lambda: fusion_bayes_targets(
-        "results/v2/fusion-bayes.json", 2
-    ),
-    ("docs/fusion-bayes.md", "fusion-bayes-behaviours"): fusion_bayes_behaviours,
-    ("docs/fusion-bayes.md", "sweep-fusion-bayes-parts"): lambda: _sweep_table(
-        "fusion-bayes-parts"
-    ),
-    ("docs/fusion-bayes.md", "sweep-fusion-bayes-map"): lambda: _sweep_table("fusion-bayes-map"),
-    ("docs/policies.md", "policy-results"): policy_results,
-    ("docs/policies.md", "policy-results-v2"): lambda: policy_results("results/v2", 2),
-    ("docs/results.md", "trace-table2"): trace_table2,
-    ("docs/results.md", "trace-unseen"): trace_unseen,
-    ("docs/results.md", "trace-sensitivity"): trace_sensitivity,
-    ("docs/benchmarks.md", "bench-controller"): bench_controller,
-    ("docs/benchmarks.md", "bench-planners"): bench_planners,
-    ("docs/benchmarks.md", "bench-serial"): bench_serial,
-    ("docs/benchmarks.md", "bench-plume"): bench_plume,
-    ("docs/benchmarks.md", "bench-policy"): bench_policy,
-    ("docs/benchmarks.md", "bench-detector"): bench_detector,
-    ("docs/configuration.md", "configuration-reference"): configuration_reference,
-}
+GENERATORS = _generators()
 
 
 def regenerate(text: str, relative: str, problems: list[str]) -> str:
@@ -1162,17 +459,8 @@ def _check_token(token: str, where: str, problems: list[str], inline: bool) -> N
 
 def _is_config_key(dotted: str) -> bool:
     """A `controller.*`, `robot.*` or `scenario.*` key that a --config file may set."""
-    from osl_lite.config import ControllerConfig
-    from osl_lite.hw.params import RobotIoParams
-    from osl_lite.sim.scenarios import get_scenario
-
     section, *keys = dotted.split(".")
-    roots = {
-        "controller": ControllerConfig(),
-        "robot": RobotIoParams(),
-        "scenario": get_scenario("fusion-turbulent-v1"),
-    }
-    obj: Any = roots[section]
+    obj: Any = _config_roots()[section]
     for key in keys:
         if not dataclasses.is_dataclass(obj) or key not in {
             f.name for f in dataclasses.fields(obj)

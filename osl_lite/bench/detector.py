@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from osl_lite.bench.stats import percentiles_us
+from osl_lite.bench.stats import figures_text, percentiles_us
 from osl_lite.perception.detector import SHIPPED_MODEL, PlumeDetector, sidecar_options
 
 WARMUP_RUNS = 5  # session start-up and first allocations: not what a robot sees
@@ -113,3 +113,24 @@ def bench_detector() -> list[dict]:
     if SHIPPED_MODEL.is_file():
         entries += [time_detector(SHIPPED_MODEL, threads, frame) for threads in THREADS]
     return entries + bench_yolov8n(frame)
+
+
+def markdown_table(bench: dict) -> str:
+    """The plume detector's latency in a bench JSON, for docs/benchmarks.md."""
+    rows = [
+        "| model | input (h x w) | threads | detect_ms p50 / p99 | target |",
+        "|---|---|---|---|---|",
+    ]
+    for entry in bench["detector"]:
+        h, w = entry["input_size"]
+        shipped = entry["model"].endswith(".onnx")  # the YOLOv8n-sized entries have no target
+        target = "p99 <= 15 ms" if shipped and entry["threads"] == 1 else "-"
+        measured = (
+            f"skipped: {entry['skipped']}"
+            if "skipped" in entry
+            else figures_text(entry["detect_ms"], ("p50", "p99"), "ms", 2)
+        )
+        rows.append(
+            f"| `{entry['model']}` | {h} x {w} | {entry['threads']} | {measured} | {target} |"
+        )
+    return "\n".join(rows)

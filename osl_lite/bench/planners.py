@@ -28,7 +28,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from osl_lite.bench.stats import percentiles_us
+from osl_lite.bench.stats import figures_text, percentiles_us, sci_text
 from osl_lite.config import Bayes, SearchArea
 from osl_lite.controller import Controller
 from osl_lite.loop import SimBackend, run_loop
@@ -154,3 +154,41 @@ def bench_planners(announce: Callable[[str], None] = lambda name: None) -> dict:
         "bayes_step_us": bayes,
         "planner_steps": {"scenario": STEP_SCENARIO, "seeds": list(STEP_SEEDS)},
     }
+
+
+def markdown_table(bench: dict) -> str:
+    """The fixed-point grid and expert-step figures of a bench JSON (docs/benchmarks.md)."""
+    grid = bench["source_grid"]
+    d, x4 = grid["default"], grid["x4"]
+    mem = d["memory"]
+    keys = ("p50", "p99", "max")
+    return "\n".join(
+        [
+            "| figure | target | measured |",
+            "|---|---|---|",
+            f"| map update, default grid ({d['cells']} cells of {d['cell_m']} m, "
+            f"{d['window']} s window, Q{d['q_log']}): fixed-point p50 / p99 / max "
+            f"| p99 <= 1 ms | {figures_text(d['fixed_update_us'], keys, 'us')} |",
+            f"| the same, float64 reference, same run | fixed no slower "
+            f"| {figures_text(d['float_update_us'], keys, 'us')} |",
+            f"| map update, four times the cells ({x4['cells']} of {x4['cell_m']} m): "
+            f"fixed / float64 p50, p99 | - "
+            f"| {x4['fixed_update_us']['p50']:.0f}, {x4['fixed_update_us']['p99']:.0f} / "
+            f"{x4['float_update_us']['p50']:.0f}, {x4['float_update_us']['p99']:.0f} us |",
+            f"| max_i \\|P_fixed - P_float\\| over the {d['fixed_update_us']['samples']} "
+            f"benchmark updates (default / x4) | <= 1.5e-3, the bound "
+            f"`tests/test_source_grid.py` checks "
+            f"| {sci_text(d['max_abs_error'])} / {sci_text(x4['max_abs_error'])} |",
+            f"| memory over {mem['updates']} fixed-point updates: traced growth, peak-RSS "
+            f"growth (transient peak within an update) | flat "
+            f"| {mem['traced_growth_bytes']} B, {mem['peak_rss_growth_bytes']} B "
+            f"({mem['traced_peak_above_start_bytes'] / 1000:.0f} kB) |",
+            "| `moth_step_us` p50 / p99 (whole controller step, "
+            f"{bench['planner_steps']['scenario']}"
+            f" trials, {bench['moth_step_us']['samples']} steps) | - "
+            f"| {figures_text(bench['moth_step_us'], ('p50', 'p99'), 'us')} |",
+            f"| `bayes_step_us` p50 / p99 (a map update every 10th step, "
+            f"{bench['bayes_step_us']['samples']} steps) | - "
+            f"| {figures_text(bench['bayes_step_us'], ('p50', 'p99'), 'us')} |",
+        ]
+    )

@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from osl_lite.bench.stats import percentiles_us
+from osl_lite.bench.stats import figures_text, percentiles_us
 from osl_lite.sim.plume_stats import FarrellSetting, developed_plume, holding
 
 PUFF_COUNTS = (100, 1000, 3000)
@@ -56,6 +56,25 @@ def bench_plume() -> dict:
             field["points"] = FIELD_GRID_SIDE * FIELD_GRID_SIDE
             field["live_puffs"] = plume.n_puffs
     return {"step_us": step_us, "field_ms": field}
+
+
+def markdown_table(bench: dict) -> str:
+    """The plume figures of a bench JSON, for docs/benchmarks.md."""
+    plume = bench["plume"]
+    rows = ["| figure | target | measured |", "|---|---|---|"]
+    for puffs, step in plume["step_us"].items():
+        rows.append(
+            f"| `step_us.{puffs}` p50 / p99 / max: one plume step, meandering wind included "
+            f"({step['live_puffs']:,} live puffs) | - "
+            f"| {figures_text(step, ('p50', 'p99', 'max'), 'us', 0)} |"
+        )
+    field = plume["field_ms"]
+    rows.append(
+        f"| `field_ms` p50 / p99 / max: {field['points']:,} query points at "
+        f"{field['live_puffs']:,} puffs | milliseconds "
+        f"| {figures_text(field, ('p50', 'p99', 'max'), 'ms', 2)} |"
+    )
+    return "\n".join(rows)
 
 
 if __name__ == "__main__":

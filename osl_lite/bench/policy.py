@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from osl_lite.bench.stats import percentiles_us
+from osl_lite.bench.stats import figures_text, percentiles_us
 from osl_lite.config import ControllerConfig
 from osl_lite.perception.memory import DetectionMemory, MemoryParams
 from osl_lite.policy.memory import memory_inputs
@@ -74,3 +74,22 @@ def _puff_states(n: int, rng: np.random.Generator) -> np.ndarray:
         rho = 300.0 + (rho - 300.0) * np.exp(-0.1 / 15.0) + (30.0 if rng.random() < 0.1 else 0.0)
         states[i, 3] = rho + rng.normal(0.0, 2.0)
     return states
+
+
+POLICY_TARGETS = {"fnn_us": "p99 <= 50 us", "lstm_us": "p99 <= 100 us"}
+
+
+def markdown_table(bench: dict) -> str:
+    """The learned policies' query times of a bench JSON, for docs/benchmarks.md (a key an
+    older bench did not measure, memory_us say, is left out)."""
+    policy = bench["policy"]
+    rows = ["| figure | target | measured |", "|---|---|---|"]
+    for key in ("fnn_us", "lstm_us", "numpy_fnn_us", "numpy_lstm_us", "memory_us"):
+        if key not in policy:
+            continue
+        rows.append(
+            f"| `{key}` p50 / p99 / max ({policy[key]['samples']:,} queries) | "
+            f"{POLICY_TARGETS.get(key, '-')} "
+            f"| {figures_text(policy[key], ('p50', 'p99', 'max'), 'us', 1)} |"
+        )
+    return "\n".join(rows)

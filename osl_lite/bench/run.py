@@ -159,3 +159,26 @@ def flat_figures(results: dict, prefix: str = "") -> Iterator[tuple[str, Any]]:
             yield from flat_figures(value, f"{prefix}{key}.")
         else:
             yield f"{prefix}{key}", value
+
+
+def markdown_table(bench: dict) -> str:
+    """The controller and simulator figures of a bench JSON, for docs/benchmarks.md."""
+    step = bench["controller_step_us"]
+    trials = bench["sim_trials"]
+    machine = bench["machine"]
+    return "\n".join(
+        [
+            f"Measured on {machine['cpu']}, {machine['cores']} cores, Python {machine['python']}:",
+            "",
+            "| figure | target | measured |",
+            "|---|---|---|",
+            f"| `controller_step_us` p50 / p99 / max (whole {trials['method']} step without "
+            f"vision inference, {step['samples']:,} steps) | p99 <= 200 us "
+            f"| {step['p50']:.1f} / {step['p99']:.1f} / {step['max']:.0f} us |",
+            f"| `sim_realtime_factor` ({len(trials['seeds'])} {trials['method']} trials "
+            "on one core, "
+            f"{trials['scenario']}: simulated s "
+            f"per wall s; {trials['simulated_s']} simulated s in {trials['wall_s']} s) | >= 100 "
+            f"| {bench['sim_realtime_factor']:.0f} |",
+        ]
+    )

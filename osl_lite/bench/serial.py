@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from osl_lite.bench.stats import figures_text
 from osl_lite.hw.sensor_board import protocol as proto
 
 DECODE_FRAMES = 20_000
@@ -144,6 +145,25 @@ def bench_serial() -> dict:
             "loop_latency_ms": bench_loop_latency(),
         }
     }
+
+
+def markdown_table(bench: dict) -> str:
+    """The serial figures of a bench JSON, for docs/benchmarks.md."""
+    serial = bench["serial"]
+    latency = serial["loop_latency_ms"]
+    search = latency["search"]
+    return "\n".join(
+        [
+            "| figure | target | measured |",
+            "|---|---|---|",
+            "| `decode_frames_per_s`: Sample frames through the board decoder (COBS, CRC, "
+            f"codec), 4096-byte reads | >= 50,000 | {serial['decode_frames_per_s']:,} |",
+            "| `loop_latency_ms` p50 / p99 / max: sample written by the emulated board to the "
+            f"velocity command arriving at the emulated OpenCR ({latency['samples']} samples, "
+            f"a {search['method']} search on {search['scenario']}, emulator in its own process) "
+            f"| p99 <= 5 ms | {figures_text(latency, ('p50', 'p99', 'max'), 'ms', 2)} |",
+        ]
+    )
 
 
 if __name__ == "__main__":

@@ -268,3 +268,48 @@ def _figures_json(f: CellFigures, runs: tuple[Run, ...]) -> dict[str, Any]:
 
 def _rounded(value: float | None, decimals: int) -> float | None:
     return None if value is None or math.isnan(value) else round(value, decimals)
+
+
+# ----------------------------------------------------------------- the docs' table
+# the calibration's targets on the one-fan runs (docs/lab.md): success within 0.15, mean
+# time within 15 %, fusion's behaviour shares within 10 points, occupancy overlap >= 0.55
+TARGETS = {"success": 0.15, "time": 0.15, "share_points": 10, "overlap": 0.55}
+
+
+def markdown_table(report: dict[str, Any]) -> str:
+    """A `report_json` (`osl-lite lab-compare --json`) as docs/lab.md's table: per cell, the
+    lab's figures beside the simulator's and how many of the targets are met."""
+    lines = [
+        "| method | success, lab | sim | mean time [s], lab | sim | mean path [m], lab | sim "
+        "| shares V / A / O / C [%], lab | sim | occupancy overlap | lab's two halves "
+        "| targets met |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    names = metrics.SHARED_BEHAVIOURS
+
+    def shares(side: dict) -> str:
+        return " / ".join(f"{100 * side['behaviour_shares'].get(n, 0.0):.0f}" for n in names)
+
+    for cell in report["cells"]:
+        lab, sim = cell["lab"], cell["sim"]
+        met = [
+            abs(sim["success_rate"] - lab["success_rate"]) <= TARGETS["success"],
+            abs(sim["mean_time_s"] / lab["mean_time_s"] - 1.0) <= TARGETS["time"],
+            cell["occupancy_overlap"] >= TARGETS["overlap"],
+        ]
+        if cell["method"] == "fusion":
+            met.append(
+                all(
+                    abs(sim["behaviour_shares"].get(n, 0.0) - lab["behaviour_shares"].get(n, 0.0))
+                    <= TARGETS["share_points"] / 100
+                    for n in names
+                )
+            )
+        lines.append(
+            f"| {cell['method']} | {lab['successes']}/{lab['runs']} "
+            f"| {sim['successes']}/{sim['runs']} | {lab['mean_time_s']:.1f} "
+            f"| {sim['mean_time_s']:.1f} | {lab['mean_path_m']:.2f} | {sim['mean_path_m']:.2f} "
+            f"| {shares(lab)} | {shares(sim)} | {cell['occupancy_overlap']:.2f} "
+            f"| {cell['lab_halves_overlap']:.2f} | {sum(met)} of {len(met)} |"
+        )
+    return "\n".join(lines)

@@ -322,3 +322,31 @@ def format_points(summary: dict) -> str:
             f"{p['intermittency']:.3f} | {p['wind_direction_std_deg']:.1f} |"
         )
     return "\n".join(lines)
+
+
+def _span(points: Sequence[dict], key: str, digits: int) -> str:
+    """min-max of one statistic over the points."""
+    values = [p[key] for p in points]
+    return f"{min(values):.{digits}f}-{max(values):.{digits}f}"
+
+
+def patchiness_table(summaries: Sequence[dict]) -> str:
+    """How patchy each arena's plume is (docs/plume.md), one row per `osl-lite plume-stats
+    --scenario ID --json` summary: the three probes on the source-to-start-0 line, then the
+    spread over the starts."""
+    lines = [
+        "| scenario | intermittency at 25 / 50 / 75 % of the way to start 0 "
+        "| intermittency at the starts | wind direction std at the starts (deg) "
+        "| mean C at the starts / C(25 %) |",
+        "|---|---|---|---|---|",
+    ]
+    for summary in summaries:
+        line, starts = summary["points"][:3], summary["points"][3:]
+        on_line = " / ".join(f"{p['intermittency']:.2f}" for p in line)
+        lines.append(
+            f"| {summary['scenario']} | {on_line} "
+            f"| {_span(starts, 'intermittency', 2)} "
+            f"| {_span(starts, 'wind_direction_std_deg', 0)} "
+            f"| {_span(starts, 'mean_c_norm', 2)} |"
+        )
+    return "\n".join(lines)

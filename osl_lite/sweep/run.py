@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import json
 import os
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -37,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from osl_lite import trials
+from osl_lite.experiment_tables import airflow, found
 from osl_lite.inputs import InputError, read_json
 from osl_lite.outputs import OutputError, check_writable_dir, check_writable_file, write_json_atomic
 from osl_lite.sweep.grid import CheckedCell, Grid
@@ -200,3 +202,36 @@ def summary_table(grid: Grid, summary: dict[str, Any]) -> str:
     """The cells as `trials`' Table 3 rows, a column per [grid] key."""
     columns = {key: [c["overrides"][key] for c in summary["cells"]] for key, _ in grid.axes}
     return trials.table3_rows(summary["cells"], columns)
+
+
+def _override_text(value: Any) -> str:
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {_override_text(v)}" for k, v in value.items())
+    return json.dumps(value) if not isinstance(value, bool) else str(value).lower()
+
+
+def markdown_table(summary: dict[str, Any]) -> str:
+    """A summary.json as the docs' table: one row per grid point, its values, then per
+    scenario the cell's success, mean time and median path efficiency."""
+    keys = list(summary["cells"][0]["overrides"])
+    by_point: dict[str, dict[str, dict[str, Any]]] = {}
+    for cell in summary["cells"]:
+        point = " | ".join(_override_text(cell["overrides"][k]) for k in keys)
+        by_point.setdefault(point, {})[cell["scenario"]] = cell
+    scenarios = list(dict.fromkeys(c["scenario"] for c in summary["cells"]))
+    header = " | ".join(f"{airflow(sc)}: success, mean time, efficiency" for sc in scenarios)
+    lines = [
+        f"| {' | '.join(f'`{k}`' for k in keys)} | {header} |",
+        "|" + "---|" * (len(keys) + len(scenarios)),
+    ]
+    for point, cells in by_point.items():
+        values = []
+        for sc in scenarios:
+            c = cells[sc]
+            e = c["median_path_efficiency"]
+            values.append(
+                f"{found(c)}/{c['trials']}, {c['mean_time_s']:.1f} s, "
+                f"{'-' if e is None else f'{e:.2f}'}"
+            )
+        lines.append(f"| {point} | {' | '.join(values)} |")
+    return "\n".join(lines)
