@@ -14,7 +14,7 @@ by hand it is never edited. The check fails when a section differs from what the
 the results would write now. Besides, it checks:
 
 - every path in README.md's layout block exists (a name ending in / is a folder; `{a,b}.py`
-  names two files) and every module under osl_lite/ is named there;
+  names two files) and every package and top-level module of osl_lite/ is named there;
 - every backticked repository path (first segment one of REPO_ROOTS) in README.md and
   docs/*.md exists, and every backticked `osl_lite.x.y` names a module or its attribute;
 - every `osl-lite SUBCOMMAND` is a real subcommand of `osl_lite.cli.build_parser()`, each
@@ -35,6 +35,7 @@ Nothing is run: no trial, no benchmark. The generated tables read the JSON files
 from __future__ import annotations
 
 import argparse
+import ast
 import dataclasses
 import importlib
 import importlib.util
@@ -119,6 +120,22 @@ def command_line() -> str:
         usage = _usage(sub)
         command = f"osl-lite {name} {usage}".rstrip()
         lines.append(f"| `{command.replace('|', MD_BAR)}` | {helps[name]} |")
+    return "\n".join(lines)
+
+
+def module_index() -> str:
+    """Every module of osl_lite/ and tools/, with the first paragraph of its docstring."""
+    lines = ["| module | what it holds |", "|---|---|"]
+    for top in ("osl_lite", "tools"):
+        for path in sorted((ROOT / top).rglob("*.py")):
+            tree = ast.parse(path.read_text(encoding="utf-8"))
+            doc = ast.get_docstring(tree) or ""
+            first = " ".join(doc.split("\n\n")[0].split())
+            if path.name == "__init__.py":
+                relative = path.parent.relative_to(ROOT).as_posix() + "/"
+            else:
+                relative = path.relative_to(ROOT).as_posix()
+            lines.append(f"| `{relative}` | {first.replace('|', MD_BAR)} |")
     return "\n".join(lines)
 
 
@@ -240,6 +257,7 @@ def _generators() -> dict[tuple[str, str], Callable[[], str]]:
         ),
         ("docs/fusion-bayes.md", "fusion-bayes-behaviours"): fusion_bayes_behaviours,
         ("docs/configuration.md", "configuration-reference"): configuration_reference,
+        ("docs/layout.md", "module-index"): module_index,
         ("docs/benchmarks.md", "bench-controller"): bench(bench_run.markdown_table),
         ("docs/benchmarks.md", "bench-planners"): bench(planners.markdown_table),
         ("docs/benchmarks.md", "bench-serial"): bench(serial.markdown_table),
@@ -368,7 +386,8 @@ def _expand_braces(name: str) -> list[str]:
 
 
 def check_layout(text: str, problems: list[str]) -> None:
-    """Every path in the layout block exists, and every module of osl_lite/ is in it."""
+    """Every path in the layout block exists, and every package and top-level module of
+    osl_lite/ is in it (docs/layout.md's generated index names every module)."""
     paths = layout_paths(text)
     if not paths:
         problems.append("README.md: no '## Layout' section with a code block")
@@ -379,10 +398,22 @@ def check_layout(text: str, problems: list[str]) -> None:
         if not ok:
             problems.append(f"README.md:{number}: layout names {path}, which does not exist")
     named = {p for _, p in paths}
-    for module in sorted((ROOT / "osl_lite").rglob("*.py")):
-        relative = module.relative_to(ROOT).as_posix()
-        if module.name != "__init__.py" and relative not in named:
-            problems.append(f"README.md: the layout does not name {relative}")
+    for unit in package_units():
+        if unit not in named:
+            problems.append(f"README.md: the layout does not name {unit}")
+
+
+def package_units() -> list[str]:
+    """Each package of osl_lite/ (`osl_lite/sim/`) and each module at its top level
+    (`osl_lite/arbiter.py`): what the README's layout names, one line each or in braces."""
+    units = []
+    for entry in sorted((ROOT / "osl_lite").iterdir()):
+        relative = entry.relative_to(ROOT).as_posix()
+        if entry.is_dir() and (entry / "__init__.py").is_file():
+            units.append(relative + "/")
+        elif entry.suffix == ".py" and entry.name != "__init__.py":
+            units.append(relative)
+    return units
 
 
 def _is_repo_path(token: str) -> bool:

@@ -1,4 +1,4 @@
-"""osl-lite's plume step against pompy's, side by side in one process (issue 9's speed check).
+"""osl-lite's plume step against pompy's, side by side in one process (the plume's speed check).
 
 pompy (Graham's implementation of Farrell et al. 2002) is not a dependency: install it in a
 scratch environment beside numpy, and run this file there with osl-lite on the path:
