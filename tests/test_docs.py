@@ -342,3 +342,58 @@ def test_a_wrong_grid_file_block_is_reported(tmp_path, monkeypatch, check_docs):
     check_docs.check_toml_blocks(problems)
     assert len(problems) == 1 and problems[0].startswith("docs/a.md:1: ")
     assert "controller.bayes.cell_m = 9.0 is out of range" in problems[0]
+
+
+# --------------------------------------------------- every part documented, every result filed
+def test_simulator_doc_names_every_module_of_the_simulator():
+    """docs/simulator.md names each module (or package) of osl_lite/sim/ as
+    `osl_lite.sim.NAME`, which check_docs resolves."""
+    text = (ROOT / "docs" / "simulator.md").read_text()
+    sim = ROOT / "osl_lite" / "sim"
+    parts = sorted(
+        p.stem if p.is_file() else p.name
+        for p in sim.iterdir()
+        if (p.suffix == ".py" and p.name != "__init__.py") or (p / "__init__.py").is_file()
+    )
+    assert len(parts) > 10
+    missing = [name for name in parts if f"`osl_lite.sim.{name}`" not in text]
+    assert missing == [], f"docs/simulator.md does not name {missing}"
+
+
+def test_results_of_a_scenario_version_are_in_its_folder():
+    """A JSON under results/vN/ names scenarios of version N only (a behaviour-share file
+    names none); one directly under results/ names none (bench.json, Farrell's open field)."""
+    checked = 0
+    for path in sorted((ROOT / "results").rglob("*.json")):
+        data = json.loads(path.read_text())
+        cells = data.get("cells", [data]) if isinstance(data, dict) else []
+        scenarios = {c["scenario"] for c in cells if isinstance(c, dict) and "scenario" in c}
+        folder = path.relative_to(ROOT / "results").parts[0]
+        if folder == path.name:
+            assert scenarios == set(), path
+        else:
+            assert re.fullmatch(r"v\d+", folder), path
+            assert all(s.endswith(f"-{folder}") for s in scenarios), path
+            checked += bool(scenarios)
+    assert checked > 20
+
+
+def test_layout_names_packages_not_modules(check_docs):
+    units = check_docs.package_units()
+    assert "osl_lite/sim/" in units and "osl_lite/arbiter.py" in units
+    assert not any(u.startswith("osl_lite/sim/") and u.endswith(".py") for u in units)
+    problems = []
+    text = "## Layout\n\n```\nosl_lite/   x\n  {arbiter,methods}.py   y\n```\n"
+    check_docs.check_layout(text, problems)
+    assert "README.md: the layout does not name osl_lite/sim/" in problems
+    assert not any("arbiter.py" in p or "methods.py" in p for p in problems)
+
+
+def test_module_index_names_every_module_with_its_docstring(check_docs):
+    rows = table_rows(check_docs.module_index())
+    named = {r[0].strip("`") for r in rows}
+    for path in (ROOT / "osl_lite").rglob("*.py"):
+        relative = path.relative_to(ROOT).as_posix()
+        expected = relative.removesuffix("__init__.py") if path.name == "__init__.py" else relative
+        assert expected in named
+    assert all(r[1] for r in rows), "a module without a docstring"
