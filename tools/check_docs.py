@@ -10,8 +10,16 @@ A generated section sits between two marker comments,
     <!-- end generated: NAME -->
 
 and is rewritten from the code or from the JSON under results/ (GENERATORS says which);
-by hand it is never edited. The check fails when a section differs from what the code or
-the results would write now. Besides, it checks:
+by hand it is never edited. Each result renders its own table beside its definition (an
+experiment's in osl_lite/experiment_tables.py, a bench group's in its osl_lite/bench/
+module, a sweep's in osl_lite/sweep/run.py, a lab comparison's in osl_lite/lab/compare.py,
+a plume's patchiness in osl_lite/sim/plume_stats.py, the behaviour table in
+osl_lite/methods.py, the --config keys in osl_lite/params.py, behaviour shares in
+tools/behaviour_time.py); this script only reads the
+stored results, hands them over and splices what comes back, besides the command-line
+table and docs/layout.md's module index, which it reads off the parser and the docstrings.
+The check fails when a section differs from what the code or the results would write now.
+Besides, it checks:
 
 - every path in README.md's layout block exists (a name ending in / is a folder; `{a,b}.py`
   names two files) and every package and top-level module of osl_lite/ is named there;
