@@ -6,14 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from osl_lite.cli import (
-    COMMANDS,
-    DEFAULT_ROBOT_SCENARIO,
-    _robot_start,
-    build_parser,
-    main,
-    parse_pose,
-)
+from osl_lite.cli import COMMANDS, build_parser, main
+from osl_lite.cli.arenas import robot_start
+from osl_lite.cli.common import DEFAULT_ROBOT_SCENARIO, parse_pose
 from osl_lite.sim.scenarios import get_scenario
 from osl_lite.types import Pose
 
@@ -139,7 +134,7 @@ def test_a_negative_start_pose_is_a_value_not_an_option(command):
     args = build_parser().parse_args([command, *ports, "--start-pose", "-2.9,1.5,0"])
     assert args.start_pose == "-2.9,1.5,0"
     scenario = get_scenario(args.scenario or DEFAULT_ROBOT_SCENARIO)  # no --site: the shortcut
-    assert _robot_start(args, scenario) == Pose(-2.9, 1.5, 0.0)
+    assert robot_start(args, scenario) == Pose(-2.9, 1.5, 0.0)
     args = build_parser().parse_args([command, *ports, "--start-pose", "-.5,-1e-1,-3"])
     assert parse_pose(args.start_pose) == Pose(-0.5, -0.1, -3.0)
 

@@ -1,6 +1,7 @@
 """Which package may import which: the one-way data flow, the layers of a method (the
-arbiter, the planners, methods.py above both), training kept off the run path, and the
-device rooms, as data; and no circle of imports between packages.
+arbiter, the planners, methods.py above both), training kept off the run path, the
+device rooms and the command line's groups, as data; and no circle of imports between
+packages.
 
 Every module of osl_lite/ is parsed with `ast` (nothing is imported or run), and every
 import in it counts: at module level, inside a function, under `if TYPE_CHECKING`,
@@ -17,6 +18,29 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "osl_lite"
+
+# What the robot's commands (osl_lite/cli/robot.py: run, commission, stop-motors, site) never
+# load: checked in their imports (FORBIDDEN) and by running each of them (ROBOT_COMMANDS).
+ROBOT_COMMANDS_NEVER_LOAD: tuple[tuple[str, str], ...] = (
+    ("osl_lite.sim", "the simulator"),
+    ("osl_lite.trials", "the trial runner"),
+    ("osl_lite.experiments", "the papers' experiments"),
+    ("osl_lite.emulator", "the emulated robot"),
+    ("osl_lite.bench", "the benchmarks"),
+    ("osl_lite.sweep", "the sweeps"),
+    ("osl_lite.cluster", "Ray trials"),
+    ("osl_lite.gym", "the Gymnasium environment"),
+    ("osl_lite.plot", "pictures"),
+    # the policies' training code
+    ("osl_lite.training", "the policies' training code"),
+    # and the optional extras, never installed on the robot
+    ("matplotlib", "the plot extra"),
+    ("ray", "the cluster extra"),
+    ("gymnasium", "the gym extra"),
+    ("torch", "the train extra"),
+)
+
+CLI_GROUPS = ("osl_lite.cli.robot", "osl_lite.cli.simulator", "osl_lite.cli.lab")
 
 # (importer, forbidden, why): a module of package `importer` (dotted prefix) never
 # imports a module of `forbidden` (dotted prefix).
@@ -71,6 +95,40 @@ FORBIDDEN: tuple[tuple[str, str, str], ...] = (
     ("osl_lite.onnx", "osl_lite.perception", "the ONNX layer is below the detector"),
     ("osl_lite.onnx", "osl_lite.hw", "the ONNX layer reads files, not devices"),
     ("osl_lite.onnx", "osl_lite.sim", "the ONNX layer is the robot's as much as the sim's"),
+    # the command line by audience (osl_lite/cli/): the robot's commands, and common.py that
+    # every group shares, import nothing the robot's commands never load, nor the other
+    # groups; the two options that reach the simulator or the plot extra are EXCEPTIONS
+    *(
+        (module, forbidden, f"the robot's commands run without {what}")
+        for module in ("osl_lite.cli.robot", "osl_lite.cli.common")
+        for forbidden, what in (
+            ("osl_lite.cli.simulator", "the simulator's commands"),
+            ("osl_lite.cli.lab", "the lab's commands"),
+            ("osl_lite.cli.arenas", "the simulated arenas"),
+            *ROBOT_COMMANDS_NEVER_LOAD,
+        )
+        if forbidden.startswith("osl_lite.")
+    ),
+    ("osl_lite.cli.simulator", "osl_lite.cli.lab", "the lab's commands use the simulator's"),
+    *(
+        (module, group, "every group takes its scenarios and shared options from here")
+        for module in ("osl_lite.cli.arenas", "osl_lite.cli.common")
+        for group in CLI_GROUPS
+    ),
+)
+
+# (importer, imported, why): the only arrows that a FORBIDDEN rule lets through; each is an
+# import inside the one function that needs it, never at module level (checked below), and
+# what the commands load without the option is checked by running them (ROBOT_COMMANDS).
+EXCEPTIONS: tuple[tuple[str, str, str], ...] = (
+    (
+        "osl_lite.cli.robot",
+        "osl_lite.cli.arenas",
+        "`run --scenario` and `site --from-scenario`, the emulator's shortcuts to a simulated "
+        "arena's site, load the simulator when given, and only then "
+        "(test_the_probe_sees_the_simulator_when_a_command_loads_it)",
+    ),
+    ("osl_lite.cli.robot", "osl_lite.plot", "`site check --png` draws the site, when asked"),
 )
 
 # (module, the only modules allowed to import it, why)
@@ -172,8 +230,9 @@ def violations(arrows=ARROWS) -> list[str]:
     found: dict[tuple[str, str], str] = {}
     for importer, path, target, line in arrows:
         where = f"{path.relative_to(ROOT)}:{line}"
+        excepted = any(within(importer, a) and within(target, b) for a, b, _ in EXCEPTIONS)
         for source, forbidden, why in FORBIDDEN:
-            if within(importer, source) and within(target, forbidden):
+            if within(importer, source) and within(target, forbidden) and not excepted:
                 rule = f"{source} never imports {forbidden}: {why}"
                 found.setdefault((where, rule), f"{where}: {importer} imports {target} ({rule})")
         for module, allowed, why in ONLY_FROM:
@@ -181,6 +240,25 @@ def violations(arrows=ARROWS) -> list[str]:
                 rule = f"only {sorted(allowed)} import {module}: {why}"
                 found.setdefault((where, rule), f"{where}: {importer} imports {target} ({rule})")
     return sorted(found.values())
+
+
+def at_module_level(source: str, name: str, imported: str) -> list[int]:
+    """The lines where module `name` imports a module of `imported` outside every function
+    (at import time, then, whatever the command)."""
+    tree = ast.parse(source, filename=name)
+    in_functions = {
+        line
+        for node in ast.walk(tree)
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+        for line in range(node.lineno, node.end_lineno + 1)
+    }
+    return sorted(
+        {
+            line
+            for target, line in imports_in(source, name)
+            if within(target, imported) and line not in in_functions
+        }
+    )
 
 
 def unit_of(module: str) -> str | None:
@@ -223,7 +301,8 @@ def circles(arrows=ARROWS) -> list[str]:
 def test_every_module_is_parsed():
     names = {module_name(path) for path in MODULES}
     # the packages the rules name exist, so a rule cannot pass by matching nothing
-    for package in {rule[0] for rule in FORBIDDEN} | {rule[1] for rule in FORBIDDEN}:
+    rules = FORBIDDEN + EXCEPTIONS
+    for package in {rule[0] for rule in rules} | {rule[1] for rule in rules}:
         assert package in names, package
     assert "osl_lite.hw.transport" in names
 
@@ -244,6 +323,23 @@ def test_a_circle_is_caught():
 
 def test_no_forbidden_arrow():
     assert violations() == []
+
+
+def test_an_exception_is_an_import_inside_a_function_still_made():
+    for importer, imported, _why in EXCEPTIONS:
+        path = ROOT.joinpath(*importer.split(".")).with_suffix(".py")
+        lines = [line for target, line in imports_of(path) if within(target, imported)]
+        assert lines, f"{importer} no longer imports {imported}: the exception can go"
+        source = path.read_text(encoding="utf-8")
+        assert at_module_level(source, importer, imported) == [], (importer, imported)
+
+
+def test_an_exception_at_module_level_is_caught():
+    """The checker itself: the same import is excepted inside a function only."""
+    code = "from osl_lite.cli.arenas import scenario_site\n"
+    assert at_module_level(code, "osl_lite.cli.robot", "osl_lite.cli.arenas") == [1]
+    lazy = "def f():\n    " + code
+    assert at_module_level(lazy, "osl_lite.cli.robot", "osl_lite.cli.arenas") == []
 
 
 def test_pyserial_and_onnx_are_imported_where_the_rules_allow():
@@ -287,6 +383,26 @@ def test_pyserial_and_onnx_are_imported_where_the_rules_allow():
             "osl_lite.hw never imports osl_lite.record",
         ),
         ("osl_lite.hw.camera", "import foxglove", "only ['osl_lite.record.layout'"),
+        (
+            "osl_lite.cli.robot",
+            "def f():\n    from osl_lite.cli.lab import cmd_trials",
+            "osl_lite.cli.robot never imports osl_lite.cli.lab",
+        ),
+        (
+            "osl_lite.cli.robot",
+            "def f():\n    from osl_lite.sim.site_scenario import emulator_site",
+            "osl_lite.cli.robot never imports osl_lite.sim",
+        ),
+        (
+            "osl_lite.cli.common",
+            "from osl_lite.trials import resolve_scenario",
+            "osl_lite.cli.common never imports osl_lite.trials",
+        ),
+        (
+            "osl_lite.cli.simulator",
+            "from osl_lite.cli import lab",
+            "osl_lite.cli.simulator never imports osl_lite.cli.lab",
+        ),
     ],
 )
 def test_a_new_arrow_is_caught(importer, code, rule):
@@ -298,28 +414,10 @@ def test_a_new_arrow_is_caught(importer, code, rule):
 
 
 # ---------------------------------------------------------------------------------------
-# What the robot's commands load: each command is run in a fresh interpreter, as far as
-# it goes without a robot (its ports do not exist), and `sys.modules` is read after it.
-# The rule is about module names, so a module that moves keeps its rule by its new name.
-ROBOT_COMMANDS_NEVER_LOAD: tuple[tuple[str, str], ...] = (
-    ("osl_lite.sim", "the simulator"),
-    ("osl_lite.trials", "the trial runner"),
-    ("osl_lite.experiments", "the papers' experiments"),
-    ("osl_lite.emulator", "the emulated robot"),
-    ("osl_lite.bench", "the benchmarks"),
-    ("osl_lite.sweep", "the sweeps"),
-    ("osl_lite.cluster", "Ray trials"),
-    ("osl_lite.gym", "the Gymnasium environment"),
-    ("osl_lite.plot", "pictures"),
-    # the policies' training code
-    ("osl_lite.training", "the policies' training code"),
-    # and the optional extras, never installed on the robot
-    ("matplotlib", "the plot extra"),
-    ("ray", "the cluster extra"),
-    ("gymnasium", "the gym extra"),
-    ("torch", "the train extra"),
-)
-
+# What the robot's commands load (ROBOT_COMMANDS_NEVER_LOAD, above): each command is run in
+# a fresh interpreter, as far as it goes without a robot (its ports do not exist), and
+# `sys.modules` is read after it. The rule is about module names, so a module that moves
+# keeps its rule by its new name.
 SITE = """\
 walls = [[-4.4, -1.0], [3.8, -1.0], [3.8, 2.3], [-4.4, 2.3]]
 obstacles = [[[-1.0, 0.1], [-0.5, 0.1], [-0.5, 0.95], [-1.0, 0.95]]]
