@@ -163,3 +163,14 @@ def test_console_entry_exits_2_without_traceback():
     )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "unknown method 'x'" in proc.stderr
+
+
+def test_every_group_command_is_in_the_help_order_once():
+    """Each group (osl_lite/cli/robot.py, simulator.py, lab.py) adds its own commands; the
+    order `osl-lite --help` lists them in names each once, so none is left unparsed."""
+    from osl_lite.cli import ORDER, build_parser, lab, robot, simulator
+
+    grouped = [*robot.COMMANDS, *simulator.COMMANDS, *lab.COMMANDS]
+    assert sorted(grouped) == sorted(ORDER)
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    assert list(sub.choices) == list(ORDER)
