@@ -1,10 +1,11 @@
 """The robot's commands: run, commission, stop-motors and site, what runs on the Pi.
 
-They load nothing of the simulator, the lab or the optional extras (tests/test_imports.py
-checks the imports here and what each command really loads), but for two options that
-ask for it: `run --scenario ID` and `site --from-scenario ID`, the emulator's shortcuts
-to a simulated arena's site, import osl_lite/cli/arenas.py inside their handlers, and
-`site check --png` imports the plot extra.
+Nothing here loads the simulator, the lab's commands or the extras the robot does not
+install (tests/test_imports.py checks the imports here and what each command really
+loads), unless an option asks for it: `run --scenario ID` and `site --from-scenario ID`,
+the emulator's shortcuts to a simulated arena's site, import osl_lite/cli/arenas.py inside
+their handlers, `site check --png` imports the plot extra and `run --record` the
+foxglove one (osl_lite/cli/common.py's recorder).
 """
 
 from __future__ import annotations
