@@ -461,7 +461,9 @@ def test_ray_tasks_give_the_local_pools_results_and_demonstrations(tmp_path):
         [sys.executable, str(ROOT / "tests" / "ray_executor_check.py"), str(tmp_path)],
         capture_output=True,
         text=True,
-        timeout=180,  # generous: only a bound on a hung Ray
+        # only a bound on a hung Ray: at nice 10 on a loaded 2-core machine it took 123 s
+        # alone and more than 180 s beside the rest of the suite
+        timeout=600,
     )
     assert run.returncode == 0, run.stderr
     rows = json.loads(run.stdout.splitlines()[-1])
