@@ -231,3 +231,46 @@ def test_the_simulated_robot_starts_where_the_data_does_and_stops_on_the_stop_ci
         > 0.1
     )
     assert [r.outcome for r in results] == ["timeout", "timeout"]
+
+
+def _report_cell(method, lab_successes, sim_successes, sim_time_s, overlap, sim_shares):
+    lab_shares = {"vision": 0.54, "obstacle-avoid": 0.25, "olfaction": 0.21, "crosswind": 0.0}
+    return {
+        "method": method,
+        "occupancy_overlap": overlap,
+        "lab_halves_overlap": 0.65,
+        "lab": {
+            "successes": lab_successes,
+            "runs": 16,
+            "success_rate": lab_successes / 16,
+            "mean_time_s": 100.0,
+            "mean_path_m": 6.0,
+            "behaviour_shares": lab_shares,
+        },
+        "sim": {
+            "successes": sim_successes,
+            "runs": 40,
+            "success_rate": sim_successes / 40,
+            "mean_time_s": sim_time_s,
+            "mean_path_m": 5.0,
+            "behaviour_shares": sim_shares,
+        },
+    }
+
+
+def test_the_docs_table_counts_a_target_met_on_its_bound():
+    from osl_lite.lab.compare import markdown_table
+
+    on_bound = {"vision": 0.44, "obstacle-avoid": 0.35, "olfaction": 0.21, "crosswind": 0.0}
+    past = {"vision": 0.43, "obstacle-avoid": 0.36, "olfaction": 0.21, "crosswind": 0.0}
+    report = {
+        "cells": [
+            # 36/40 - 12/16 = 0.15 exactly, time +15 %, overlap 0.55, shares 10 points off
+            _report_cell("fusion", 12, 36, 115.0, 0.55, on_bound),
+            # 37/40 - 12/16 = 0.175, time +16 %, overlap 0.549, shares 11 points off
+            _report_cell("fusion", 12, 37, 116.0, 0.549, past),
+        ]
+    }
+    rows = markdown_table(report).splitlines()[2:]
+    assert rows[0].endswith("| 4 of 4 |")
+    assert rows[1].endswith("| 0 of 4 |")

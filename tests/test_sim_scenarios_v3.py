@@ -77,3 +77,34 @@ def test_fan_1_blows_down_the_room_tilted_and_fan_2_across_the_lower_wall():
     offsets = (v[:, 0] - lower[0]) * -t[1] + (v[:, 1] - lower[1]) * t[0]
     assert offsets.min() == pytest.approx(0.0, abs=1e-9)
     assert offsets.max() == pytest.approx(0.2, abs=1e-9)
+
+
+def test_fan_1_and_its_image_blow_no_air_through_the_lower_wall():
+    """The method of images: on the lower wall the two jets' normal components cancel, and
+    the air runs along the wall toward -x where the tilted jet meets it."""
+    from osl_lite.sim.wind import WindField
+
+    laminar = get_scenario("fusion-laminar-v3")
+    (image,) = laminar.image_fans
+    jets = WindField(laminar.fans + laminar.image_fans, (0.0, 0.0))
+    x0, y0, x1, y1 = laminar.arena.walls.edges[0]  # the lower wall
+    t = np.array([x1 - x0, y1 - y0]) / math.hypot(x1 - x0, y1 - y0)
+    along = np.linspace(0.05, 0.95, 19)
+    x, y = x0 + along * (x1 - x0), y0 + along * (y1 - y0)
+    ux, uy = jets.velocity(x, y)
+    normal = ux * -t[1] + uy * t[0]
+    assert np.abs(normal).max() < 1e-9
+    tangent = ux * t[0] + uy * t[1]
+    meets = np.argmax(-tangent)
+    assert -tangent[meets] > 0.3  # a jet's worth of air along the wall, toward -x
+    # without the image the same jet crosses the wall
+    alone = WindField(laminar.fans, (0.0, 0.0)).velocity(x, y)
+    assert np.abs(alone[0] * -t[1] + alone[1] * t[0]).max() > 0.2
+
+    # the image stands beyond the wall, as far from it as fan 1 is inside
+    def offset(px, py):
+        return (px - x0) * -t[1] + (py - y0) * t[0]
+
+    fan1 = laminar.fans[0]
+    assert offset(image.x_m, image.y_m) == pytest.approx(-offset(fan1.x_m, fan1.y_m))
+    assert get_scenario("fusion-turbulent-v3").image_fans == laminar.image_fans

@@ -274,6 +274,13 @@ def _rounded(value: float | None, decimals: int) -> float | None:
 # the calibration's targets on the one-fan runs (docs/lab.md): success within 0.15, mean
 # time within 15 %, fusion's behaviour shares within 10 points, occupancy overlap >= 0.55
 TARGETS = {"success": 0.15, "time": 0.15, "share_points": 10, "overlap": 0.55}
+# "within" is inclusive, and the rates are ratios of counts: 36/40 - 12/16 is 0.15 exactly
+# but 0.15000000000000002 in floating point, so differences are compared to this slack
+WITHIN_SLACK = 1e-9
+
+
+def _within(difference: float, bound: float) -> bool:
+    return abs(difference) <= bound + WITHIN_SLACK
 
 
 def markdown_table(report: dict[str, Any]) -> str:
@@ -293,15 +300,17 @@ def markdown_table(report: dict[str, Any]) -> str:
     for cell in report["cells"]:
         lab, sim = cell["lab"], cell["sim"]
         met = [
-            abs(sim["success_rate"] - lab["success_rate"]) <= TARGETS["success"],
-            abs(sim["mean_time_s"] / lab["mean_time_s"] - 1.0) <= TARGETS["time"],
+            _within(sim["success_rate"] - lab["success_rate"], TARGETS["success"]),
+            _within(sim["mean_time_s"] / lab["mean_time_s"] - 1.0, TARGETS["time"]),
             cell["occupancy_overlap"] >= TARGETS["overlap"],
         ]
         if cell["method"] == "fusion":
             met.append(
                 all(
-                    abs(sim["behaviour_shares"].get(n, 0.0) - lab["behaviour_shares"].get(n, 0.0))
-                    <= TARGETS["share_points"] / 100
+                    _within(
+                        sim["behaviour_shares"].get(n, 0.0) - lab["behaviour_shares"].get(n, 0.0),
+                        TARGETS["share_points"] / 100,
+                    )
                     for n in names
                 )
             )

@@ -90,6 +90,7 @@ from osl_lite.angles import wrap_pi
 from osl_lite.geometry import Polygon
 from osl_lite.params import ConfigError, Params, param
 from osl_lite.sim.arena import Arena, Box
+from osl_lite.sim.circulation import RoomGyre
 from osl_lite.sim.eddies import EddyingWind, EddyParams
 from osl_lite.sim.meander import MeanderingWind, MeanderParams, arena_meander
 from osl_lite.sim.plume import PlumeParams
@@ -124,6 +125,11 @@ class Scenario(Params):
     meander: MeanderParams | None = None
     # small-scale turbulence on top of the wind (sim/eddies.py); None: none
     eddies: EddyParams | None = None
+    # the room's own circulation, a gyre on top of the jets and the drift (sim/circulation.py)
+    circulation: RoomGyre | None = None
+    # fans' mirror images across the walls their jets meet (the method of images): they
+    # blow in the wind model only, with no body; none: the jets pass through the walls
+    image_fans: tuple[FanSpec, ...] = ()
     mq3_preroll_s: float = param(
         0.0, "s", 0.0, 600.0, "[G] docs/simulator.md: the MQ-3 integrates the plume at the start"
     )
@@ -132,6 +138,7 @@ class Scenario(Params):
         super().__post_init__()
         # A TOML override gives these as lists of tables / lists of numbers.
         object.__setattr__(self, "fans", tuple(_as_fan(f) for f in self.fans))
+        object.__setattr__(self, "image_fans", tuple(_as_fan(f) for f in self.image_fans))
         object.__setattr__(self, "starts", tuple(_as_pose(s) for s in self.starts))
         if len(self.background_mps) != 2:
             raise ConfigError(f"background_mps: expected [ux, uy], got {self.background_mps!r}")
@@ -185,7 +192,7 @@ def make_wind(scenario: Scenario) -> WindField | MeanderingWind | EddyingWind:
     """The scenario's wind: the fans' jets, with Farrell's meander on them if it has one,
     and small-scale turbulence on that if it has eddies."""
     wind: WindField | MeanderingWind | EddyingWind = WindField(
-        scenario.fans, scenario.background_mps
+        scenario.fans + scenario.image_fans, scenario.background_mps, scenario.circulation
     )
     if scenario.meander is not None:
         # the jets' steady field (nominal headings; a meander variant's fans carry no swing)
@@ -507,14 +514,18 @@ def meander_variant(
     """`base` with steady jets under an arena meander of the given noise (and the given
     small-scale turbulence, if any), and the pre-roll."""
     a = base.arena
-    steady = tuple(
-        dataclasses.replace(f, heading_sigma_deg=0.0, intensity_sigma=0.0) for f in base.fans
-    )
+
+    def steady(fans: tuple[FanSpec, ...]) -> tuple[FanSpec, ...]:
+        return tuple(
+            dataclasses.replace(f, heading_sigma_deg=0.0, intensity_sigma=0.0) for f in fans
+        )
+
     return dataclasses.replace(
         base,
         id=scenario_id,
         description=base.description + "; Farrell meander, MQ-3 pre-roll",
-        fans=steady,
+        fans=steady(base.fans),
+        image_fans=steady(base.image_fans),
         meander=arena_meander(a.x_min_m, a.x_max_m, a.y_min_m, a.y_max_m, **noise),
         eddies=eddies,
         mq3_preroll_s=MQ3_PREROLL_S,
@@ -605,6 +616,21 @@ def _lab_walls() -> Polygon:
     )
 
 
+def _mirrored_fan(fan: FanSpec, line: tuple[float, float, float]) -> FanSpec:
+    """The fan's mirror image across the line a x + c y = d ((a, c) a unit normal)."""
+    a, c, d = line
+    off = a * fan.x_m + c * fan.y_m - d
+    ex, ey = math.cos(fan.heading_rad), math.sin(fan.heading_rad)
+    along = ex * a + ey * c
+    # p' = p - 2 (n . p - d) n;  e' = e - 2 (e . n) n
+    return dataclasses.replace(
+        fan,
+        x_m=fan.x_m - 2.0 * off * a,
+        y_m=fan.y_m - 2.0 * off * c,
+        heading_rad=math.atan2(ey - 2.0 * along * c, ex - 2.0 * along * a),
+    )
+
+
 def _rotated_box(
     centre_xy_m: tuple[float, float], along_m: float, across_m: float, yaw_rad: float
 ) -> Polygon:
@@ -631,6 +657,9 @@ def _lab_scenario(scenario_id: str, description: str, two_fans: bool) -> Scenari
     f1 = (sx + LAB_FAN_BEHIND_M * bx, sy + LAB_FAN_BEHIND_M * by)
     bodies = [_rotated_box((f1[0] + 0.1 * bx, f1[1] + 0.1 * by), 0.2, 0.4, blow - math.pi)]
     fans = [_box_fan(f1[0], f1[1], blow, 0.0)]
+    # fan 1's image across the lower wall, the wall its tilted jet meets near x = 1.7 m: the
+    # two jets' sum has no flow through that wall and turns along it (method of images) [data]
+    images = (_mirrored_fan(fans[0], _line_point(*LAB_CENTRE_LOWER, -LAB_WALL_OFFSET_M)),)
     walls = _lab_walls()
     if two_fans:
         # fan 2: against the lower wall, LAB_FAN2_UPSTREAM_M before the source, blowing across
@@ -660,6 +689,7 @@ def _lab_scenario(scenario_id: str, description: str, two_fans: bool) -> Scenari
         description=description,
         arena=arena,
         fans=tuple(fans),
+        image_fans=images,
         background_mps=(-0.05 * ux, -0.05 * uy),  # [G] as -v1: room drift down the axis
         starts=_FUSION_STARTS,
         plume=_FUSION_PLUME,

@@ -23,7 +23,8 @@ advanced with the exact discretisation, so statistics do not depend on dt:
 
     x_{k+1} = x_k e^{-dt/tau} + sigma sqrt(1 - e^{-2 dt/tau}) N(0, 1)
 
-The total field is the uniform background drift plus the sum of the jets.
+The total field is the uniform background drift plus the sum of the jets, plus the room's
+circulation where a scenario gives one (sim/circulation.py).
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from osl_lite.params import Params, param
+from osl_lite.sim.circulation import RoomGyre
 
 JET_DECAY_B = 5.8  # round-jet centre-line decay constant [-] (Pope 2000; reference 4.5)
 JET_SPREAD_S = 0.094  # round-jet spreading rate d b / d s [-] (Pope 2000; reference 4.5)
@@ -69,9 +71,15 @@ class WindField:
     Call `reset(rng)` before use; `step(dt_s, rng)` advances the meander.
     """
 
-    def __init__(self, fans: tuple[FanSpec, ...], background_mps: tuple[float, float]) -> None:
+    def __init__(
+        self,
+        fans: tuple[FanSpec, ...],
+        background_mps: tuple[float, float],
+        circulation: RoomGyre | None = None,
+    ) -> None:
         self.fans = tuple(fans)
         self.background_mps = (float(background_mps[0]), float(background_mps[1]))
+        self.circulation = circulation
         self.heading_offset_rad: tuple[float, ...] = (0.0,) * len(self.fans)
         self.intensity_offset: tuple[float, ...] = (0.0,) * len(self.fans)
         self._jets: tuple[tuple[float, ...], ...] = ()
@@ -117,21 +125,24 @@ class WindField:
     # ----------------------------------------------------------------- evaluation
     def velocity(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Wind (ux, uy) [m/s] at points (x, y) [m] with the current meander."""
-        uv = _field(self._jets, self.background_mps, x, y)
+        uv = self._total(self._jets, x, y)
         return uv[0], uv[1]
 
     def velocity_array(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Wind as one fresh (2, ...) array [ux; uy] [m/s] (the plume's fast path)."""
-        return _field(self._jets, self.background_mps, x, y)
+        return self._total(self._jets, x, y)
 
     def mean_velocity(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Wind (ux, uy) [m/s] without the meander (nominal headings and intensities)."""
-        uv = _field(self._mean_jets(), self.background_mps, x, y)
+        uv = self._total(self._mean_jets(), x, y)
         return uv[0], uv[1]
 
     def velocity_at(self, x: float, y: float) -> tuple[float, float]:
         """Wind (ux, uy) [m/s] at one point, in scalar math (cheaper than arrays of one)."""
         ux, uy = self.background_mps
+        if self.circulation is not None:
+            gx, gy = self.circulation.velocity_at(x, y)
+            ux, uy = ux + gx, uy + gy
         for px, py, c, s, speed, bd, spread, half_d in self._jets:
             dx, dy = x - px, y - py
             axial = dx * c + dy * s
@@ -146,6 +157,15 @@ class WindField:
             ux += u * c
             uy += u * s
         return ux, uy
+
+    def _total(
+        self, jets: tuple[tuple[float, ...], ...], x: np.ndarray, y: np.ndarray
+    ) -> np.ndarray:
+        """The jets and the drift, plus the room's gyre if there is one."""
+        uv = _field(jets, self.background_mps, x, y)
+        if self.circulation is not None:
+            uv += self.circulation.velocity_array(x, y)
+        return uv
 
 
 def _jet(fan: FanSpec, heading_rad: float, speed_mps: float) -> tuple[float, ...]:
