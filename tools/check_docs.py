@@ -277,6 +277,13 @@ def _generators() -> dict[tuple[str, str], Callable[[], str]]:
         generators["docs/fusion-bayes.md", f"sweep-{name}"] = sweep_table(name)
     for v in (1, 2):  # the same tables of each scenario version; -v1's sections unsuffixed
         generators.update(versioned(v, "" if v == 1 else f"-v{v}"))
+    # -v3, the lab's arena, has fusion-bayes's tables (its Table 3 is the README's column)
+    generators["docs/fusion-bayes.md", "fusion-bayes-v3"] = lambda: et.fusion_bayes_table(
+        at(3, "fusion-bayes"), 3
+    )
+    generators["docs/fusion-bayes.md", "fusion-bayes-targets-v3"] = lambda: (
+        et.fusion_bayes_targets(at(3, "fusion-bayes"), 3)
+    )
     return generators
 
 
