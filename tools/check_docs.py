@@ -281,8 +281,8 @@ def _generators() -> dict[tuple[str, str], Callable[[], str]]:
     generators["docs/fusion-bayes.md", "fusion-bayes-v3"] = lambda: et.fusion_bayes_table(
         at(3, "fusion-bayes"), 3
     )
-    generators["docs/fusion-bayes.md", "fusion-bayes-targets-v3"] = lambda: (
-        et.fusion_bayes_targets(at(3, "fusion-bayes"), 3)
+    generators["docs/fusion-bayes.md", "fusion-bayes-targets-v3"] = lambda: et.fusion_bayes_targets(
+        at(3, "fusion-bayes"), 3
     )
     return generators
 
