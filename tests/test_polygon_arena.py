@@ -184,3 +184,31 @@ def test_puffs_slide_along_a_rotated_face_and_never_end_inside():
 def test_cast_rays_to_no_segments_meets_nothing():
     got = cast_rays_to_segments(0.0, 0.0, np.array([0.0, 1.0]), np.zeros((0, 4)), 5.0)
     assert np.isinf(got).all()
+
+
+def test_region_codes_beside_every_edge_match_the_exact_ones():
+    """Points within a raster cell of an edge: the cells that one edge's side decides."""
+    rng = np.random.default_rng(4)
+    segments = ARENA.segments
+    s = rng.uniform(0.0, 1.0, (len(segments), 2000))
+    off = rng.uniform(-0.03, 0.03, s.shape)
+    x0, y0, x1, y1 = (segments[:, i : i + 1] for i in range(4))
+    length = np.hypot(x1 - x0, y1 - y0)
+    # along each edge, then off it along its normal
+    x = (x0 + s * (x1 - x0) + off * (y1 - y0) / length).ravel()
+    y = (y0 + s * (y1 - y0) - off * (x1 - x0) / length).ravel()
+    away = np.abs(off.ravel()) > 1e-9  # not on the edge itself
+    x, y = x[away], y[away]
+    exact = ARENA.region_code_exact(x, y)
+    assert np.array_equal(ARENA.region_code(x, y), exact)  # many at once
+    few = [ARENA.region_code(x[i : i + 5], y[i : i + 5]) for i in range(0, 4000, 5)]
+    assert np.array_equal(np.concatenate(few), exact[:4000])  # a few at a time
+
+
+def test_one_points_region_code_is_the_arrays():
+    rng = np.random.default_rng(5)
+    x = np.concatenate([rng.uniform(-5.0, 5.0, 3000), [np.nan, np.inf, 1e9]])
+    y = np.concatenate([rng.uniform(-2.5, 4.0, 3000), [0.0, 0.0, -1e9]])
+    scalar = [ARENA.region_code_at(a, b) for a, b in zip(x.tolist(), y.tolist())]
+    assert scalar == ARENA.region_code(x, y).tolist()
+    assert scalar[-3:] == [OUTSIDE] * 3

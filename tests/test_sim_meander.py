@@ -1,6 +1,8 @@
 """Farrell's meandering wind: stationary coloured noise whatever the step, gusts carried
 downstream, a mean that stays the mean, and refusal of an unstable grid."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -136,3 +138,65 @@ def test_a_meander_grid_that_does_not_cover_the_arena_is_refused_naming_the_key(
 
     with pytest.raises(ConfigError, match="meander: its grid .* must cover the arena"):
         override(FUSION_LAMINAR_V1, {"meander": {"noise_gain": 0.5}}, "scenario.")
+
+
+def test_a_turned_grid_is_the_same_meander_turned():
+    """Grid and mean flow turned by 30 deg: the wind at turned points is the wind turned,
+    step for step, from the same draws (the boundary noise is on the grid's axes)."""
+    turn = math.radians(30.0)
+    c, s = math.cos(turn), math.sin(turn)
+    extents = {
+        "x_min_m": -5.0,
+        "x_max_m": 5.0,
+        "y_min_m": -2.0,
+        "y_max_m": 2.0,
+        "nodes_x": 21,
+        "nodes_y": 9,
+    }
+    plain = MeanderingWind(uniform_mean(1.0, 0.2), MeanderParams(**extents))
+    turned = MeanderingWind(
+        uniform_mean(c * 1.0 - s * 0.2, s * 1.0 + c * 0.2),
+        MeanderParams(**extents, rotation_deg=30.0),
+    )
+    rngs = np.random.default_rng(8), np.random.default_rng(8)
+    plain.reset(rngs[0])
+    turned.reset(rngs[1])
+    x = np.array([-4.0, 0.3, 2.2, 6.0])  # the last beyond the grid: its edge's value
+    y = np.array([1.5, -0.7, 0.0, 0.0])
+    for _ in range(50):
+        plain.step(0.1, rngs[0])
+        turned.step(0.1, rngs[1])
+    u, v = plain.velocity(x, y)
+    tu, tv = turned.velocity(c * x - s * y, s * x + c * y)
+    assert np.std(u) > 0.01  # it meanders
+    np.testing.assert_allclose(tu, c * u - s * v, atol=1e-9)
+    np.testing.assert_allclose(tv, s * u + c * v, atol=1e-9)
+    assert turned.velocity_at(c * 0.3 + s * 0.7, s * 0.3 - c * 0.7) == pytest.approx(
+        (c * u[1] - s * v[1], s * u[1] + c * v[1]), abs=1e-9
+    )
+
+
+def test_the_adaptive_sub_step_follows_the_wind_on_the_grid():
+    extents = {
+        "x_min_m": 0.0,
+        "x_max_m": 10.0,
+        "y_min_m": 0.0,
+        "y_max_m": 4.0,
+        "nodes_x": 41,
+        "nodes_y": 17,
+    }
+    k = 0.35
+    fixed = MeanderingWind(uniform_mean(1.0, 0.0), MeanderParams(**extents, diffusivity_m2ps=k))
+    adaptive = MeanderingWind(
+        uniform_mean(1.0, 0.0),
+        MeanderParams(**extents, diffusivity_m2ps=k, adaptive_substep=True),
+    )
+    # the fixed rule: the mean's 1 m/s plus three deviations of the noise (0.474 m/s)
+    assert fixed.max_step_s() == pytest.approx(0.5 * k / (1.0 + 3 * 0.474) ** 2, rel=1e-2)
+    adaptive.perturbation[...] = 0.0
+    calm = adaptive.max_step_s()  # 1 m/s everywhere: the diffusion limit, halved
+    assert calm == pytest.approx(0.5 / (k * 2 / 0.25**2), rel=1e-9)
+    adaptive.perturbation[0, 20, 8] = 1.5  # a 2.5 m/s gust at one node
+    assert adaptive.max_step_s() == pytest.approx(0.5 * k / 2.5**2, rel=1e-9)
+    fixed.perturbation[0, 20, 8] = 1.5  # the fixed rule ignores the gust
+    assert fixed.max_step_s() == pytest.approx(0.5 * k / (1.0 + 3 * 0.474) ** 2, rel=1e-2)

@@ -34,17 +34,30 @@ and lets it displace them. Between grid nodes u' is bilinear; U is evaluated exa
 it is asked for, so a jet keeps its sharp edge. Spatial derivatives are centred finite
 differences, time steps explicit Euler, as in Farrell's and pompy's solvers.
 
+The grid's axes may be turned from the map's (`rotation_deg`, counter-clockwise), so
+that a room lying at an angle in its map frame is covered by a grid along its walls
+rather than by its bounding box: nodes, extents and u' are then in the grid's frame,
+(x_g, y_g) = R(-rotation) (x, y), and (3), which is the same in any orthonormal frame,
+is solved there; U is taken in the map frame and turned onto the grid's axes at the
+nodes, and u' is turned back where the wind is asked for.
+
 Steps: `step(dt_s)` takes ceil(dt_s / h_max) equal sub-steps, h_max the stable step of
 (3) for this grid (the diffusion limit h <= 1 / (k (1/dx^2 + 1/dy^2)), the centred
-advection limit h <= k / |u|^2, halved) and at most 0.1 / w for (2). So the statistics do
-not depend on the caller's dt. The centred scheme needs the cell Peclet number
+advection limit h <= k / |u|^2, both halved) and at most 0.1 / w for (2), so the statistics
+do not depend on the caller's dt. The |u| of the advection limit is, by default, the
+mean's peak plus three standard deviations of the corner noise, fixed for the run (the
+rule of -v1 and -v2, kept so that their trials stay as they were); with
+`adaptive_substep` it is the largest |U + u'| on the grid as each step begins, so a gust
+gets the smaller step it needs and the calm the larger one it allows (the fixed rule takes
+the gust's step all the time, and is still passed in the gusts beyond three deviations:
+on fusion-turbulent-v3, |u| reaches 2.5 m/s where it assumes 2.48 m/s). The centred scheme needs the cell Peclet number
 |U| dx / (k / 2) <= 2: the constructor refuses a grid too coarse for its k and mean wind.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,6 +86,12 @@ class MeanderParams(Params):
     )
     noise_damping: float = param(0.071, "-", 1e-3, 10.0, "[Farrell 2002] zeta = 0.071")
     noise_bandwidth_radps: float = param(0.71, "rad/s", 1e-3, 100.0, "[Farrell 2002] w = 0.71")
+    rotation_deg: float = param(
+        0.0, "deg", -180.0, 180.0, "the grid's x axis from the map's, counter-clockwise"
+    )
+    adaptive_substep: bool = param(
+        False, "", None, None, "advection's step limit from the wind now (module docstring)"
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -193,7 +212,15 @@ class MeanderingWind:
         self.y_nodes_m = np.linspace(p.y_min_m, p.y_max_m, p.nodes_y)
         self._dx, self._dy = p.spacing_m
         gx, gy = np.meshgrid(self.x_nodes_m, self.y_nodes_m, indexing="ij")
-        self._mean_grid = mean(gx, gy)  # (2, nx, ny)
+        turn = math.radians(p.rotation_deg)
+        self._turned = turn != 0.0
+        self._cos, self._sin = math.cos(turn), math.sin(turn)
+        if self._turned:  # U at the nodes' map positions, on the grid's axes
+            c, s = self._cos, self._sin
+            u, v = mean(c * gx - s * gy, s * gx + c * gy)
+            self._mean_grid = np.array([c * u + s * v, c * v - s * u])
+        else:
+            self._mean_grid = mean(gx, gy)  # (2, nx, ny)
         peak = float(np.max(np.hypot(self._mean_grid[0], self._mean_grid[1])))
         # the centred scheme's Peclet limit, for the mean flow (Farrell's and pompy's large
         # meander runs past it in gusts, and the diffusion holds them)
@@ -210,9 +237,10 @@ class MeanderingWind:
         self._noise = ColouredNoise(
             2 * CORNERS, p.noise_gain, p.noise_damping, p.noise_bandwidth_radps
         )
-        # the time-step limits for the mean flow plus three standard deviations of the noise
         noise_std = ColouredNoise(1, p.noise_gain, p.noise_damping, p.noise_bandwidth_radps)
-        self._h_max_s = p.max_step_s(peak + 3.0 * noise_std.stationary_std()[0])
+        # the fixed rule: the mean flow plus three standard deviations of the noise
+        self._h_fixed_s = p.max_step_s(peak + 3.0 * noise_std.stationary_std()[0])
+        self._h_calm_s = p.max_step_s(0.0)  # every limit but advection's
         self._ramp_x = np.linspace(0.0, 1.0, p.nodes_x)
         self._ramp_y = np.linspace(0.0, 1.0, p.nodes_y)
         self.perturbation = np.zeros_like(self._mean_grid)  # u' on the nodes (2, nx, ny)
@@ -228,12 +256,22 @@ class MeanderingWind:
         """Advance (2) and (3) by dt_s in equal stable sub-steps."""
         if dt_s <= 0.0:
             return
-        count = max(1, math.ceil(dt_s / self._h_max_s - 1e-9))
+        count = max(1, math.ceil(dt_s / self.max_step_s() - 1e-9))
         h_s = dt_s / count
         for _ in range(count):
             self._noise.step(h_s, rng)
             self._apply_boundary()
             self._advance(h_s)
+
+    def max_step_s(self) -> float:
+        """h_max of the module docstring [s]: fixed, or for the wind on the grid now."""
+        if not self.params.adaptive_substep:
+            return self._h_fixed_s
+        u, v = self._mean_grid[0] + self.perturbation[0], self._mean_grid[1] + self.perturbation[1]
+        peak_sq = float(np.max(u * u + v * v))
+        if peak_sq == 0.0:
+            return self._h_calm_s
+        return min(self._h_calm_s, 0.5 * self.params.diffusivity_m2ps / peak_sq)
 
     def _apply_boundary(self) -> None:
         """Corner noise, linear along each edge (pompy's `_apply_boundary_conditions`)."""
@@ -266,7 +304,24 @@ class MeanderingWind:
 
     # ----------------------------------------------------------------- evaluation
     def _perturbation_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Bilinear u' at points; clamped to the grid outside it. (2, ...) [m/s]."""
+        """Bilinear u' at map points, on the map's axes; clamped to the grid outside it.
+        (2, ...) [m/s]."""
+        if not self._turned:
+            return self._grid_perturbation_at(x, y)
+        c, s = self._cos, self._sin
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        # (x_g, y_g) = R(-rotation) (x, y); u' back onto the map's axes by R(rotation)
+        uv = self._grid_perturbation_at(c * x + s * y, c * y - s * x)
+        u, v = uv[0].copy(), uv[1]
+        uv[0] *= c
+        uv[0] -= s * v
+        v *= c
+        v += s * u
+        return uv
+
+    def _grid_perturbation_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Bilinear u' at points of the grid's frame, on its axes. (2, ...) [m/s]."""
         p = self.params
         fx = np.clip((np.asarray(x, dtype=float) - p.x_min_m) / self._dx, 0.0, p.nodes_x - 1)
         fy = np.clip((np.asarray(y, dtype=float) - p.y_min_m) / self._dy, 0.0, p.nodes_y - 1)
@@ -301,12 +356,28 @@ class MeanderingWind:
         return float(uv[0, 0]), float(uv[1, 0])
 
 
+def grid_frame_extents(
+    points_m: Sequence[tuple[float, float]], rotation_deg: float
+) -> tuple[float, float, float, float]:
+    """(x_min, x_max, y_min, y_max) [m] of map points in a grid frame turned by
+    `rotation_deg`: (x_g, y_g) = R(-rotation) (x, y)."""
+    turn = math.radians(rotation_deg)
+    c, s = math.cos(turn), math.sin(turn)
+    if turn == 0.0:
+        c, s = 1.0, 0.0
+    gx = [c * x + s * y for x, y in points_m]
+    gy = [c * y - s * x for x, y in points_m]
+    return min(gx), max(gx), min(gy), max(gy)
+
+
 def arena_meander(
-    x_min_m: float, x_max_m: float, y_min_m: float, y_max_m: float, **noise: float
+    x_min_m: float, x_max_m: float, y_min_m: float, y_max_m: float, **noise: float | bool
 ) -> MeanderParams:
     """A meander grid over an indoor arena: its walls plus ARENA_MARGIN_M, nodes every
     ARENA_SPACING_M, k = ARENA_DIFFUSIVITY_M2PS (the Peclet limit of a 1 m/s fan jet on
-    that grid), and the given noise (noise_gain, noise_damping, noise_bandwidth_radps)."""
+    that grid), and the given noise (noise_gain, noise_damping, noise_bandwidth_radps).
+    With a `rotation_deg` among them, the extents are in that grid's frame
+    (`grid_frame_extents` of the walls)."""
     m = ARENA_MARGIN_M
     return MeanderParams(
         x_min_m=x_min_m - m,

@@ -9,7 +9,10 @@ extent that grids over the arena (meander, Bayesian map, pictures) cover.
 Many puffs ask for their region every step; a point-in-polygon test for each would be the
 simulator's slowest part. `region_code` looks the point up in a raster of `RASTER_M` cells
 that each hold their one region's code, or MIXED where a wall or obstacle edge passes
-through the cell; only points in MIXED cells get the exact test (`region_code_exact`).
+through the cell. Where exactly one edge passes near a cell (no vertex, no second edge),
+the edge's line splits the cell in two: a point in it is inside that polygon when it lies
+left of the edge (the vertices run counter-clockwise), one cross product. Only points in
+cells near a vertex or near two polygons get the exact test (`region_code_exact`).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from osl_lite.sim.arena import FREE, OUTSIDE
 
 RASTER_M = 0.02  # raster cell of the region look-up [m] [G]: ~100 k cells for a lab room
 MIXED = -3  # raster codes MIXED - j: polygon j's edge crosses the cell, ask that polygon
+SCALAR_MAX = 16  # up to this many points near edges, `region_code` asks them one by one [G]
 MIXED_SEVERAL = -1000  # raster code: several polygons' edges cross the cell, ask them all
 
 
@@ -96,13 +100,17 @@ class PolygonArena:
         return code
 
     @cached_property
-    def _raster(self) -> tuple[float, float, int, int, np.ndarray]:
-        """(x0, y0, nx, ny, codes (nx, ny)): per RASTER_M cell, its one region's code; where
-        one polygon's edge passes through the cell, MIXED - j (j = 0 the walls, k + 1
-        obstacle k); where several do, MIXED_SEVERAL."""
+    def _raster(self) -> tuple[float, float, int, int, np.ndarray, np.ndarray]:
+        """(x0, y0, nx, ny, codes (nx, ny), edge (nx, ny)): per RASTER_M cell, its one
+        region's code; where one polygon's edge passes through the cell, MIXED - j (j = 0
+        the walls, k + 1 obstacle k); where several do, MIXED_SEVERAL. `edge` is the row of
+        `segments` of the one edge near the cell, or -1 (none, or more than one). A border
+        of OUTSIDE cells, wholly beyond the walls' bounding box, is where every point off
+        the raster is looked up."""
         x0, x1, y0, y1 = self.walls.bounds_m
-        nx = math.ceil((x1 - x0) / RASTER_M) + 1
-        ny = math.ceil((y1 - y0) / RASTER_M) + 1
+        x0, y0 = x0 - RASTER_M, y0 - RASTER_M
+        nx = math.ceil((x1 - x0) / RASTER_M) + 2
+        ny = math.ceil((y1 - y0) / RASTER_M) + 2
         cx = x0 + (np.arange(nx) + 0.5) * RASTER_M
         cy = y0 + (np.arange(ny) + 0.5) * RASTER_M
         gx, gy = np.meshgrid(cx, cy, indexing="ij")
@@ -114,38 +122,98 @@ class PolygonArena:
             crossed = poly.boundary_distance_m(gx, gy) <= reach
             codes[crossed] = np.where(near[crossed] > 0, MIXED_SEVERAL, MIXED - j)
             near[crossed] += 1
+        edges_near = np.zeros(codes.shape, dtype=np.int16)
+        edge = np.full(codes.shape, -1, dtype=np.int32)
+        for row, segment in enumerate(self.segments):
+            crossed = _segment_distance_m(gx, gy, segment) <= reach
+            edges_near[crossed] += 1
+            edge[crossed] = row
+        edge[edges_near != 1] = -1
+        for border in (codes[0], codes[-1], codes[:, 0], codes[:, -1]):
+            border[...] = OUTSIDE
         codes.setflags(write=False)
-        return x0, y0, nx, ny, codes
+        edge.setflags(write=False)
+        return x0, y0, nx, ny, codes.ravel(), edge.ravel()
+
+    @cached_property
+    def _edge_sides(self) -> np.ndarray:
+        """(6, K) per row of `segments`: x0, y0, the edge vector (ex, ey), then the code
+        left of it (inside its polygon) and right of it."""
+        table = np.empty((6, self.segments.shape[0]))
+        table[:2] = self.segments[:, :2].T
+        table[2:4] = (self.segments[:, 2:] - self.segments[:, :2]).T
+        row = 0
+        for k, poly in enumerate((self.walls, *self.obstacles)):
+            count = poly.edges.shape[0]
+            # the walls: inside free, outside OUTSIDE; obstacle k - 1: inside it, outside free
+            table[4:, row : row + count] = np.array(
+                [[FREE], [OUTSIDE]] if k == 0 else [[k - 1], [FREE]]
+            )
+            row += count
+        table.setflags(write=False)
+        return table
 
     def region_code(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """`region_code_exact`, through the raster (the same codes, tested, but for a point
-        exactly on an edge, which may get either side's, as the rectangle arena's). A point
-        in a cell that one polygon's edge crosses is tested against that polygon alone."""
+        exactly on an edge, which may get either side's, as the rectangle arena's)."""
+        x0, y0, nx, ny, codes, edge = self._raster
+        # the cell (i, j), off the raster (or not a number) the nearest border cell
+        fx = np.asarray(x, dtype=float) - x0
+        fx /= RASTER_M
+        fy = np.asarray(y, dtype=float) - y0
+        fy /= RASTER_M
+        cell = np.fmin(np.fmax(fx, 0.0, out=fx), nx - 1, out=fx).astype(np.intp)
+        cell *= ny
+        cell += np.fmin(np.fmax(fy, 0.0, out=fy), ny - 1, out=fy).astype(np.intp)
+        out = codes.take(cell)
+        mixed = np.flatnonzero(out <= MIXED)
+        if mixed.size == 0:
+            return out
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
-        x0, y0, nx, ny, codes = self._raster
-        ix = np.floor((x - x0) / RASTER_M)
-        iy = np.floor((y - y0) / RASTER_M)
-        in_raster = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
-        out = np.full(x.shape, OUTSIDE, dtype=np.int16)
-        out[in_raster] = codes[ix[in_raster].astype(np.intp), iy[in_raster].astype(np.intp)]
-        mixed = out <= MIXED
-        if not mixed.any():
+        if mixed.size <= SCALAR_MAX:  # a few points near an edge: scalar code is cheaper
+            for k, a, b in zip(mixed.tolist(), x.take(mixed).tolist(), y.take(mixed).tolist()):
+                out[k] = self.region_code_at(a, b)
             return out
-        for j in np.unique(out[mixed]).tolist():
-            at = out == j
-            if j == MIXED_SEVERAL:
-                out[at] = self.region_code_exact(x[at], y[at])
-            elif j == MIXED:  # the walls' edge, no obstacle near
-                out[at] = np.where(self.walls.crossing_odd(x[at], y[at]), FREE, OUTSIDE)
-            else:  # obstacle k = MIXED - j - 1's edge, inside the walls
-                k = MIXED - j - 1
-                out[at] = np.where(self.obstacles[k].crossing_odd(x[at], y[at]), k, FREE)
+        row = edge.take(cell.take(mixed))
+        one = row >= 0
+        if one.any():  # one edge near: the side of its line
+            at, sides = mixed[one], self._edge_sides[:, row[one]]
+            left = sides[2] * (y[at] - sides[1]) - sides[3] * (x[at] - sides[0]) > 0.0
+            out[at] = np.where(left, sides[4], sides[5])
+        for k in mixed[~one].tolist():  # near a vertex or two polygons: few points
+            out[k] = self._exact_code_at(float(x[k]), float(y[k]))
         return out
 
     def region_code_at(self, x: float, y: float) -> int:
-        """`region_code` of one point."""
-        return int(self.region_code(np.array([x]), np.array([y]))[0])
+        """`region_code` of one point, in scalar code (the same raster and edge sides)."""
+        x0, y0, nx, ny, codes, edge = self._raster
+        i = math.floor((x - x0) / RASTER_M) if math.isfinite(x) else -1
+        j = math.floor((y - y0) / RASTER_M) if math.isfinite(y) else -1
+        if not (0 <= i < nx and 0 <= j < ny):
+            return OUTSIDE
+        code = int(codes[i * ny + j])
+        if code > MIXED:
+            return code
+        row = int(edge[i * ny + j])
+        if row >= 0:
+            ax, ay, ex, ey, left, right = self._edge_side_rows[row]
+            return int(left if ex * (y - ay) - ey * (x - ax) > 0.0 else right)
+        return self._exact_code_at(x, y)
+
+    def _exact_code_at(self, x: float, y: float) -> int:
+        """`region_code_exact` of one point, in scalar code."""
+        if not self.walls.contains_point(x, y):
+            return OUTSIDE
+        for k, o in enumerate(self.obstacles):
+            if o.contains_point(x, y):
+                return k
+        return FREE
+
+    @cached_property
+    def _edge_side_rows(self) -> list[list[float]]:
+        """`_edge_sides` per edge, as plain floats for the scalar code."""
+        return self._edge_sides.T.tolist()
 
     def inside_walls(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """True where (x, y) lies strictly inside the walls."""
@@ -205,8 +273,8 @@ class PolygonArena:
         blocked = np.flatnonzero(code >= 0)
         if blocked.size == 0:
             return
+        # Few puffs are blocked in a step: scalar code is cheaper than arrays of a handful
         edges = self._edge_lists
-        slid = []
         for i, k, ex, ey, mx, my in zip(
             blocked.tolist(),
             code[blocked].tolist(),
@@ -218,13 +286,13 @@ class PolygonArena:
             ox, oy = ex - mx, ey - my
             nx, ny = _crossed_edge_normal(edges[k], ox, oy, ex, ey)
             dn = mx * nx + my * ny
-            slid.append((ox + mx - dn * nx, oy + my - dn * ny, ox, oy))
-        rx, ry, ox, oy = (np.array(c) for c in zip(*slid))
-        new_code = self.region_code(rx, ry)
-        back = new_code >= 0  # still inside an obstacle: stay at the old position
-        x[blocked] = np.where(back, ox, rx)
-        y[blocked] = np.where(back, oy, ry)
-        code[blocked] = np.where(back, FREE, new_code)
+            rx, ry = ox + mx - dn * nx, oy + my - dn * ny
+            new_code = self.region_code_at(rx, ry)
+            if new_code >= 0:  # still inside an obstacle: stay at the old position
+                rx, ry, new_code = ox, oy, FREE
+            x[i] = rx
+            y[i] = ry
+            code[i] = new_code
 
     @cached_property
     def _edge_lists(self) -> tuple[list[list[float]], ...]:
@@ -255,6 +323,15 @@ def _crossed_edge_normal(
     ax, ay, bx, by = best
     length = math.hypot(bx - ax, by - ay)
     return ((by - ay) / length, -(bx - ax) / length)
+
+
+def _segment_distance_m(x: np.ndarray, y: np.ndarray, segment: np.ndarray) -> np.ndarray:
+    """Distance [m] from each point (x, y) to the segment [x0, y0, x1, y1] (vectorised)."""
+    x0, y0, x1, y1 = segment.tolist()
+    ex, ey = x1 - x0, y1 - y0
+    # the nearest point a + s e: s = clip(((p - a) . e) / |e|^2, 0, 1)
+    s = np.clip(((x - x0) * ex + (y - y0) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
+    return np.hypot(x - (x0 + s * ex), y - (y0 + s * ey))
 
 
 def _point_segment_distance_m(

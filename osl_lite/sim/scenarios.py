@@ -92,7 +92,12 @@ from osl_lite.params import ConfigError, Params, param
 from osl_lite.sim.arena import Arena, Box
 from osl_lite.sim.circulation import RoomGyre
 from osl_lite.sim.eddies import EddyingWind, EddyParams
-from osl_lite.sim.meander import MeanderingWind, MeanderParams, arena_meander
+from osl_lite.sim.meander import (
+    MeanderingWind,
+    MeanderParams,
+    arena_meander,
+    grid_frame_extents,
+)
 from osl_lite.sim.plume import PlumeParams
 from osl_lite.sim.robot import RobotParams
 from osl_lite.sim.sensors import SensorParams
@@ -150,18 +155,19 @@ class Scenario(Params):
                 raise ConfigError(f"starts[{i}] = {pose} collides with the arena")
         if self.arena.inside_obstacle(self.plume.source_x_m, self.plume.source_y_m):
             raise ConfigError("plume source is not in free space")
-        m, a = self.meander, self.arena
-        if m is not None and not (
-            m.x_min_m <= a.x_min_m
-            and a.x_max_m <= m.x_max_m
-            and m.y_min_m <= a.y_min_m
-            and a.y_max_m <= m.y_max_m
-        ):
-            raise ConfigError(
-                f"meander: its grid x {m.x_min_m:g}..{m.x_max_m:g}, y {m.y_min_m:g}..{m.y_max_m:g} m "
-                f"must cover the arena's walls x {a.x_min_m:g}..{a.x_max_m:g}, "
-                f"y {a.y_min_m:g}..{a.y_max_m:g} m (set meander.x_min_m .. y_max_m)"
+        m = self.meander
+        if m is not None:
+            x0, x1, y0, y1 = grid_frame_extents(
+                self.arena.wall_polygon().vertices_m, m.rotation_deg
             )
+            if not (m.x_min_m <= x0 and x1 <= m.x_max_m and m.y_min_m <= y0 and y1 <= m.y_max_m):
+                frame = f" (in its frame, turned {m.rotation_deg:g} deg)" if m.rotation_deg else ""
+                raise ConfigError(
+                    f"meander: its grid x {m.x_min_m:g}..{m.x_max_m:g}, "
+                    f"y {m.y_min_m:g}..{m.y_max_m:g} m must cover the arena's walls "
+                    f"x {x0:g}..{x1:g}, y {y0:g}..{y1:g} m{frame} "
+                    "(set meander.x_min_m .. y_max_m)"
+                )
 
     @property
     def source_xy_m(self) -> tuple[float, float]:
@@ -509,11 +515,14 @@ V2_TRACE_NOISE_GAIN = 0.3
 
 
 def meander_variant(
-    base: Scenario, scenario_id: str, eddies: EddyParams | None = None, **noise: float
+    base: Scenario, scenario_id: str, eddies: EddyParams | None = None, **noise: float | bool
 ) -> Scenario:
     """`base` with steady jets under an arena meander of the given noise (and the given
-    small-scale turbulence, if any), and the pre-roll."""
-    a = base.arena
+    small-scale turbulence, if any), and the pre-roll. A `rotation_deg` among the noise
+    turns the grid, which then covers the walls in its own frame."""
+    x0, x1, y0, y1 = grid_frame_extents(
+        base.arena.wall_polygon().vertices_m, float(noise.get("rotation_deg", 0.0))
+    )
 
     def steady(fans: tuple[FanSpec, ...]) -> tuple[FanSpec, ...]:
         return tuple(
@@ -526,15 +535,18 @@ def meander_variant(
         description=base.description + "; Farrell meander, MQ-3 pre-roll",
         fans=steady(base.fans),
         image_fans=steady(base.image_fans),
-        meander=arena_meander(a.x_min_m, a.x_max_m, a.y_min_m, a.y_max_m, **noise),
+        meander=arena_meander(x0, x1, y0, y1, **noise),
         eddies=eddies,
         mq3_preroll_s=MQ3_PREROLL_S,
     )
 
 
-def version_2(base: Scenario, noise_gain: float) -> Scenario:
-    """The -v2 of a -v1 scenario: its meander variant, puffs at Farrell's spacing."""
-    variant = meander_variant(base, base.id.removesuffix("-v1") + "-v2", noise_gain=noise_gain)
+def version_2(base: Scenario, noise_gain: float, **grid: float | bool) -> Scenario:
+    """The -v2 of a -v1 scenario: its meander variant (`grid`: any other MeanderParams,
+    the -v3 arenas' turned grid and sub-step rule), puffs at Farrell's spacing."""
+    variant = meander_variant(
+        base, base.id.removesuffix("-v1") + "-v2", noise_gain=noise_gain, **grid
+    )
     plume = dataclasses.replace(
         variant.plume, release_rate_hz=V2_RELEASE_RATE_HZ, puff_mass_mg=V2_PUFF_MASS_MG
     )
@@ -696,7 +708,10 @@ def _lab_scenario(scenario_id: str, description: str, two_fans: bool) -> Scenari
         sensors=sensors,
         collision_ends_trial=False,  # [data] a bump slides the robot; no lab run ends on one
     )
-    v3 = version_2(base, LAB_NOISE_GAIN)
+    # the meander's grid along the room's axis (a third fewer nodes than over its bounding
+    # box), its sub-step from the wind now: G 0.3 would otherwise take a gust's step all
+    # the time (sim/meander.py) [G]
+    v3 = version_2(base, LAB_NOISE_GAIN, rotation_deg=LAB_AXIS_DEG, adaptive_substep=True)
     return dataclasses.replace(v3, id=scenario_id, description=description)
 
 
