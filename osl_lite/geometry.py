@@ -169,9 +169,12 @@ class Polygon:
         midpoint of one of its pieces is inside. Grazing a vertex or running along an edge
         does not count.
         """
+        bx0, bx1, by0, by1 = self.bounds_box_m
+        if max(x0, x1) <= bx0 or min(x0, x1) >= bx1 or max(y0, y1) <= by0 or min(y0, y1) >= by1:
+            return False  # the segment does not reach into the bounding box
         ts = [0.0, 1.0]
         dx, dy = x1 - x0, y1 - y0
-        for ax, ay, bx, by in self.edges.tolist():
+        for ax, ay, bx, by in self._edge_tuples:
             ex, ey = bx - ax, by - ay
             denom = dx * ey - dy * ex
             if denom == 0.0:
@@ -181,10 +184,8 @@ class Polygon:
             if 0.0 < t < 1.0 and 0.0 <= s <= 1.0:
                 ts.append(t)
         ts.sort()
-        mids = np.array([0.5 * (a + b) for a, b in itertools.pairwise(ts) if b - a > 1e-12])
-        if mids.size == 0:
-            return False
-        return bool(self.contains(x0 + mids * dx, y0 + mids * dy).any())
+        mids = [0.5 * (a + b) for a, b in itertools.pairwise(ts) if b - a > 1e-12]
+        return any(self.contains_point(x0 + t * dx, y0 + t * dy) for t in mids)
 
 
 def cast_rays_to_segments(
@@ -206,8 +207,11 @@ def cast_rays_to_segments(
     with np.errstate(divide="ignore", invalid="ignore"):
         denom = dx * ey - dy * ex
         t = (qx * ey - qy * ex) / denom
-        s = (qx * dy - qy * dx) / denom
-    hit = (denom != 0.0) & (t > 0.0) & (s >= 0.0) & (s <= 1.0)
+        s = qx * dy
+        s -= qy * dx
+        s /= denom
+    # a beam parallel to a segment (denom 0) gets s = +-inf or NaN, which fails 0 <= s <= 1
+    hit = (t > 0.0) & (s >= 0.0) & (s <= 1.0)
     t = np.where(hit, t, math.inf).min(axis=0)
     dist = np.where(t <= max_range_m, t, math.inf)
     return dist
