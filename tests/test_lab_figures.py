@@ -59,7 +59,7 @@ def test_the_blip_share_counts_avoid_steps_in_open_space_only(load_tool):
     tool = load_tool("lab_figures")
     for x_m in (0.9, 1.7):  # the run's ends: more than 1.2 m from every surface
         assert tool.clearance_m(ARENA, x_m, 1.3) > tool.OPEN_CLEARANCE_M
-    assert tool.clearance_m(ARENA, -0.78, 1.2) < 0.3  # just above box A
+    assert tool.clearance_m(ARENA, -0.77, 1.1) < 0.3  # just above box A
     avoid = straight_run("fusion", "obstacle-avoid", 0.0)
     cruise = straight_run("llm", "olfaction", 0.0)
     share, open_s = tool.blip_share([avoid, cruise, avoid], ARENA)

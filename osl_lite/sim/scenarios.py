@@ -582,7 +582,10 @@ LAB_AXIS_DEG = 10.1  # the strip's axis: the mean of the two slopes [data]
 # the end walls, across the axis, at these positions along it [m]: the extreme centres
 # along the axis (-4.10, 3.89), plus the same 0.27 m
 LAB_END_WALLS_M = (-4.37, 4.16)
-LAB_BOX_A = Box(-0.96, -0.6, 0.33, 0.97)  # the empty region the runs leave [data]
+# box A: the empty region the runs leave round it, x -0.97..-0.57, y 0.24..1.11, less the
+# robot's 0.22 m on every side, as box B; across x that leaves nothing (0.40 m < 0.44 m), so
+# as thin as a board there, 2 cm [data][G]
+LAB_BOX_A = Box(-0.78, -0.76, 0.46, 0.89)
 LAB_BOX_B = Box(-3.82, -3.36, 0.19, 0.87)  # the largest other empty region less 0.22 m [data][G]
 LAB_FAN_BEHIND_M = 0.6  # fan 1's face behind the source along its heading, as -v1 [G]
 # fan 1 blows 27 deg off the axis toward the lower wall: the lab's robots surge upwind at
