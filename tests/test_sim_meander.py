@@ -140,6 +140,21 @@ def test_a_meander_grid_that_does_not_cover_the_arena_is_refused_naming_the_key(
         override(FUSION_LAMINAR_V1, {"meander": {"noise_gain": 0.5}}, "scenario.")
 
 
+def test_a_turned_grid_must_cover_the_walls_in_its_own_frame():
+    from osl_lite.params import override
+    from osl_lite.sim.scenarios import get_scenario
+
+    v2, v3 = get_scenario("fusion-laminar-v2"), get_scenario("fusion-laminar-v3")
+    assert v3.meander.rotation_deg == pytest.approx(10.1)  # along the lab's room
+    assert v3.meander.adaptive_substep
+    for scenario_id in ("fusion-laminar-v2", "fusion-turbulent-v2", "trace-table2-v2"):
+        m = get_scenario(scenario_id).meander  # -v2 as it was: box grid, fixed sub-step
+        assert m.rotation_deg == 0.0 and not m.adaptive_substep
+    assert v3.meander.nodes_x * v3.meander.nodes_y < 0.75 * 41 * 24  # its box would take
+    with pytest.raises(ConfigError, match=r"\(in its frame, turned 30 deg\)"):
+        override(v2, {"meander": {"rotation_deg": 30.0}}, "scenario.")
+
+
 def test_a_turned_grid_is_the_same_meander_turned():
     """Grid and mean flow turned by 30 deg: the wind at turned points is the wind turned,
     step for step, from the same draws (the boundary noise is on the grid's axes)."""
