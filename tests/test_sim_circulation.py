@@ -114,3 +114,13 @@ def test_a_scenario_takes_a_gyre_from_its_config_table():
     x, y = np.array([-1.0, 2.0]), np.array([2.2, 0.1])
     added = np.stack(with_gyre.mean_velocity(x, y)) - np.stack(without.mean_velocity(x, y))
     assert added == pytest.approx(scenario.circulation.velocity_array(x, y))
+
+
+def test_a_gyre_that_does_not_fill_the_room_is_refused_naming_the_keys():
+    from osl_lite.sim.scenarios import get_scenario
+
+    with pytest.raises(ConfigError, match=r"scenario\.circulation: its rectangle .* must lie on"):
+        override(get_scenario("fusion-laminar-v3"), {"circulation": {"peak_mps": 0.1}}, "scenario.")
+    # the -v2 room, an axis-aligned 8.2 x 3.3 m about (-0.3, 0.65) m, takes its own
+    room = {"centre_x_m": -0.3, "centre_y_m": 0.65, "length_m": 8.2, "width_m": 3.3}
+    assert override(get_scenario("fusion-laminar-v2"), {"circulation": room}, "scenario.")

@@ -168,6 +168,28 @@ class Scenario(Params):
                     f"x {x0:g}..{x1:g}, y {y0:g}..{y1:g} m{frame} "
                     "(set meander.x_min_m .. y_max_m)"
                 )
+        if self.circulation is not None:
+            self._check_gyre_fits_the_walls(self.circulation)
+
+    def _check_gyre_fits_the_walls(self, gyre: RoomGyre) -> None:
+        """The gyre is one room's: its rectangle must lie on the walls, each of its four
+        sides within GYRE_FIT_M of the walls' extent along and across its axis."""
+        u0, u1, v0, v1 = grid_frame_extents(self.arena.wall_polygon().vertices_m, gyre.axis_deg)
+        c, s = math.cos(math.radians(gyre.axis_deg)), math.sin(math.radians(gyre.axis_deg))
+        uc = c * gyre.centre_x_m + s * gyre.centre_y_m
+        vc = c * gyre.centre_y_m - s * gyre.centre_x_m
+        half_l, half_w = 0.5 * gyre.length_m, 0.5 * gyre.width_m
+        sides = (uc - half_l - u0, uc + half_l - u1, vc - half_w - v0, vc + half_w - v1)
+        if max(abs(d) for d in sides) > GYRE_FIT_M:
+            raise ConfigError(
+                f"circulation: its rectangle (centre {gyre.centre_x_m:g}, {gyre.centre_y_m:g} m, "
+                f"{gyre.length_m:g} x {gyre.width_m:g} m along {gyre.axis_deg:g} deg) must lie "
+                f"on the arena's walls, which span {u1 - u0:.3g} x {v1 - v0:.3g} m about "
+                f"({c * 0.5 * (u0 + u1) - s * 0.5 * (v0 + v1):.3g}, "
+                f"{s * 0.5 * (u0 + u1) + c * 0.5 * (v0 + v1):.3g}) m along that axis, each side "
+                f"within {GYRE_FIT_M:g} m (set circulation.centre_x_m, centre_y_m, length_m, "
+                "width_m)"
+            )
 
     @property
     def source_xy_m(self) -> tuple[float, float]:
@@ -282,6 +304,8 @@ def _box_fan(x_m: float, y_m: float, heading_rad: float, heading_sigma_deg: floa
     )
 
 
+# a room's gyre fills its room: each side of its rectangle this close to the walls' extent
+GYRE_FIT_M = 0.1  # [G] the lab's long walls splay 1 deg: 0.07 m over its length
 _FUSION_BACKGROUND_MPS = (-0.05, 0.0)  # [G] room recirculation along -x
 
 FUSION_LAMINAR_V1 = Scenario(
