@@ -25,6 +25,7 @@ from osl_lite.robot_geometry import DISC_RADIUS_M, WHEEL_SEPARATION_M
 THRESHOLD_KINDS: tuple[str, ...] = ("baseline-noise", "ema", "fixed")
 # Obstacle-avoid by `obstacle.avoid`: 001's Algorithm 1, or the lab's turn on the spot.
 AVOID_KINDS: tuple[str, ...] = ("algorithm-1", "turn-in-place", "turn-or-cross")
+WIND_FRAMES: tuple[str, ...] = ("yaw-minus-reading", "reading-minus-yaw")
 # How the source is declared (Declare.rule): near a known source, or by the sensors.
 DECLARE_RULES: tuple[str, ...] = ("known-source", "sensors")
 
@@ -133,6 +134,30 @@ class Obstacle(Params):
         if self.avoid not in AVOID_KINDS:
             valid = ", ".join(AVOID_KINDS)
             raise ConfigError(f"avoid = {self.avoid!r} is not an avoid kind: valid are {valid}")
+
+
+@dataclass(frozen=True)
+class Wind(Params):
+    """How an anemometer reading (FROM, clockwise in the body frame) becomes a world angle.
+
+    yaw-minus-reading: from_world = yaw - reading, the rotation (osl_lite/wind_convention.py).
+    reading-minus-yaw: the fusion lab's code, globalWindDir = localWindDir - rotEulerDegree;
+    with the WindSonic's clockwise reading that is the world angle mirrored about the map's
+    x axis, and the robot's own motion then steers it differently (docs/lab.md).
+    """
+
+    world_from_reading: str = param(
+        "yaw-minus-reading", "", None, None, "yaw-minus-reading [V]; [lab] reading-minus-yaw"
+    )
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.world_from_reading not in WIND_FRAMES:
+            valid = ", ".join(WIND_FRAMES)
+            raise ConfigError(
+                f"world_from_reading = {self.world_from_reading!r} is not a conversion: "
+                f"valid are {valid}"
+            )
 
 
 @dataclass(frozen=True)
@@ -263,6 +288,7 @@ class ControllerConfig:
     motion: Motion = field(default_factory=Motion)
     threshold: Threshold = field(default_factory=Threshold)
     obstacle: Obstacle = field(default_factory=Obstacle)
+    wind: Wind = field(default_factory=Wind)
     detection: Detection = field(default_factory=Detection)
     declare: Declare = field(default_factory=Declare)
     loop: LoopTiming = field(default_factory=LoopTiming)

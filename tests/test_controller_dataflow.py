@@ -90,15 +90,20 @@ def test_odour_events_are_detected_in_perception_only():
 
 
 def test_the_wind_reading_is_converted_in_one_place():
-    callers = []
+    """Perception picks the conversion (controller.wind) and is its only caller: no module
+    above it converts a reading again."""
+    callers: dict[str, list[str]] = {}
     for path in PACKAGE.rglob("*.py"):
         tree = ast.parse(path.read_text())
         for node in ast.walk(tree):
-            if isinstance(node, ast.Call) and getattr(node.func, "id", "") in (
+            name = getattr(node.func, "id", "") if isinstance(node, ast.Call) else ""
+            if name in (
+                "downwind_converter",
                 "downwind_from_reading",
+                "downwind_reading_minus_yaw",
             ):
-                callers.append(path.relative_to(PACKAGE).as_posix())
-    assert callers == ["perception/percept.py"]
+                callers.setdefault(name, []).append(path.relative_to(PACKAGE).as_posix())
+    assert callers == {"downwind_converter": ["perception/percept.py"]}
 
 
 def test_only_the_methods_that_read_them_get_the_expert_senses():

@@ -9,10 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from osl_lite.angles import wrap_pi
 from osl_lite.config import load_controller_config, read_config
 from osl_lite.controller import Controller
 from osl_lite.params import ConfigError
 from osl_lite.types import LaserScan, PlumeBox, Pose, SensorFrame, VisionSample, WindSample
+from osl_lite.wind_convention import (
+    downwind_converter,
+    downwind_from_reading,
+    downwind_reading_minus_yaw,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 CLEAR_M = 3.0  # every beam not named below [m]
@@ -155,12 +161,59 @@ def test_the_crosswind_side_follows_its_offset(offset_deg, heading_deg):
     assert math.copysign(1.0, d.command.angular_radps) == math.copysign(1.0, heading_deg)
 
 
+def test_the_labs_wind_conversion_mirrors_the_world_angle_about_x():
+    # reading r clockwise from the front, yaw psi: the rotation's from = psi - r, the lab's
+    # globalWindDir = r - psi; so phi_lab = -phi for every reading and heading
+    for reading_deg in range(0, 360, 15):
+        for yaw_deg in range(-180, 180, 20):
+            yaw_rad = math.radians(yaw_deg)
+            phi = downwind_from_reading(reading_deg, yaw_rad)
+            phi_lab = downwind_reading_minus_yaw(reading_deg, yaw_rad)
+            assert abs(wrap_pi(phi_lab + phi)) < 1e-12
+    assert downwind_converter("reading-minus-yaw") is downwind_reading_minus_yaw
+    assert downwind_converter("yaw-minus-reading") is downwind_from_reading
+
+
+@pytest.mark.parametrize(
+    ("conversion", "turn_sign"), [("yaw-minus-reading", 1.0), ("reading-minus-yaw", -1.0)]
+)
+def test_the_surge_heads_up_the_wind_the_conversion_gives(conversion, turn_sign):
+    c = lab_controller(
+        "olfaction", threshold={"kind": "fixed"}, wind={"world_from_reading": conversion}
+    )
+    # facing +x, the air from +y (from the left: 270 deg clockwise), blowing toward -y: the
+    # rotation surges to +y (a left turn), the lab's mirrored angle to -y (a right turn)
+    d = c.step(frame(0.0, adc=600, wind=WindSample(0.5, 270)))
+    assert d.behaviour_name == "olfaction"
+    assert math.copysign(1.0, d.command.angular_radps) == turn_sign
+
+
+@pytest.mark.parametrize(("yaw_deg", "turn"), [(0.0, 1.0), (45.0, 0.0), (90.0, -1.0)])
+def test_in_still_air_the_labs_conversion_holds_its_crosswind_at_45_deg(yaw_deg, turn):
+    # still air: the reading is the robot's own motion, air from the front (0 deg). The lab's
+    # globalWindDir = 0 - psi, so psi_c = -psi + 90 deg: 45 deg holds, below it turns left,
+    # above it right (with the rotation psi_c = psi + 90 deg: a left turn at every heading)
+    c = lab_controller(
+        "fusion",
+        threshold={"kind": "fixed"},
+        motion={"crosswind_offset_deg": -90.0},
+        wind={"world_from_reading": "reading-minus-yaw"},
+    )
+    pose = Pose(0.0, 0.0, math.radians(yaw_deg))
+    d = c.step(SensorFrame(0.0, pose, 100, wind=WindSample(0.08, 0)))
+    assert d.behaviour_name == "crosswind"
+    assert d.command.angular_radps == pytest.approx(turn * 0.3 if turn else 0.0, abs=1e-9)
+
+
 def test_bad_lab_parameters_name_the_key():
     with pytest.raises(ConfigError, match="obstacle.avoid") as err:
         load_controller_config({"obstacle": {"avoid": "spin"}})
     assert "turn-in-place" in str(err.value)
     with pytest.raises(ConfigError, match="fixed_adc"):
         load_controller_config({"threshold": {"fixed_adc": 2000}})
+    with pytest.raises(ConfigError, match="world_from_reading") as err:
+        load_controller_config({"wind": {"world_from_reading": "reading-plus-yaw"}})
+    assert "reading-minus-yaw" in str(err.value)
 
 
 def test_the_lab_profile_reads_and_sets_every_constant_of_the_labs_controller():
@@ -175,5 +228,6 @@ def test_the_lab_profile_reads_and_sets_every_constant_of_the_labs_controller():
     assert (m.cruise_mps, m.avoid_turn_radps, m.vision_turn_radps) == (0.08, 0.5, 0.03)
     assert (m.heading_gain_radps_per_deg, m.heading_rate_cap_radps) == (0.03, 0.3)
     assert c.detection.vision_hold_run
+    assert c.wind.world_from_reading == "reading-minus-yaw"
     assert config.scenario["success_radius_m"] == 0.7
     assert config.scenario["sensors"]["camera"]["frame_stride"] == 180

@@ -14,6 +14,7 @@ from osl_lite.sim.scenarios import (
     LAB_CENTRE_UPPER,
     LAB_FAN1_TILT_DEG,
     LAB_MQ3_CLEAN_AIR_ADC,
+    _lab_scenario,
     get_scenario,
 )
 from osl_lite.sim.sensors import clean_air_adc_counts
@@ -79,12 +80,20 @@ def test_fan_1_blows_down_the_room_tilted_and_fan_2_across_the_lower_wall():
     assert offsets.max() == pytest.approx(0.2, abs=1e-9)
 
 
-def test_fan_1_and_its_image_blow_no_air_through_the_lower_wall():
+def test_fan_1_at_its_tilt_meets_no_long_wall_so_has_no_image():
+    assert all(get_scenario(i).image_fans == () for i in V3_IDS)
+    # tilted further, its axis meets the lower wall (toward it) or the upper (away)
+    assert len(_lab_scenario("t", "t", False, fan1_tilt_deg=27.0).image_fans) == 1
+    (image,) = _lab_scenario("t", "t", False, fan1_tilt_deg=-40.0).image_fans
+    assert image.y_m > 3.5  # beyond the upper wall
+
+
+def test_a_jet_that_meets_the_lower_wall_and_its_image_blow_no_air_through_it():
     """The method of images: on the lower wall the two jets' normal components cancel, and
     the air runs along the wall toward -x where the tilted jet meets it."""
     from osl_lite.sim.wind import WindField
 
-    laminar = get_scenario("fusion-laminar-v3")
+    laminar = _lab_scenario("tilted", "fan 1 tilted 27 deg", False, fan1_tilt_deg=27.0)
     (image,) = laminar.image_fans
     jets = WindField(laminar.fans + laminar.image_fans, (0.0, 0.0))
     x0, y0, x1, y1 = laminar.arena.walls.edges[0]  # the lower wall
@@ -107,4 +116,3 @@ def test_fan_1_and_its_image_blow_no_air_through_the_lower_wall():
 
     fan1 = laminar.fans[0]
     assert offset(image.x_m, image.y_m) == pytest.approx(-offset(fan1.x_m, fan1.y_m))
-    assert get_scenario("fusion-turbulent-v3").image_fans == laminar.image_fans

@@ -64,8 +64,8 @@ flip-flops in front of a box face: each turn opens the other diagonal beam.
 A processed camera frame with no box does not clear the latest box: the hold alone
 expires it. A wind sample without a direction (below the sensor's minimum speed) updates
 the speed and keeps the last direction. The downwind angle of a reading is computed once
-per sample, here (wind_convention.downwind_from_reading); "at the source" once per step,
-here.
+per sample, here, by the conversion controller.wind.world_from_reading names
+(wind_convention); "at the source" once per step, here.
 
 Cost: this runs at 10 Hz on a Raspberry Pi; per step it is plain float arithmetic. numpy
 is touched only when a new scan arrives (the five beams; with the expert senses, the
@@ -88,7 +88,7 @@ from osl_lite.perception.memory import DetectionMemory, MemoryParams, MemoryValu
 from osl_lite.perception.path_guard import PathGuard
 from osl_lite.perception.threshold import make_detector
 from osl_lite.types import PlumeBox, Pose, SensorFrame
-from osl_lite.wind_convention import downwind_from_reading
+from osl_lite.wind_convention import downwind_converter
 
 
 @dataclass(frozen=True, slots=True)
@@ -239,6 +239,7 @@ class Perception:
         memory: MemoryParams | None = None,
     ) -> None:
         self._detector = make_detector(config.threshold)
+        self._downwind_of = downwind_converter(config.wind.world_from_reading)
         obstacle = config.obstacle
         self._beam_reader = BeamReader(
             obstacle.beam_halfwidth_deg,
@@ -340,7 +341,7 @@ class Perception:
         if wind is not None:
             self._wind_speed_mps = wind.speed_mps
             if wind.from_body_deg is not None:
-                sample_downwind_rad = downwind_from_reading(wind.from_body_deg, pose.yaw_rad)
+                sample_downwind_rad = self._downwind_of(wind.from_body_deg, pose.yaw_rad)
                 self._downwind_rad = sample_downwind_rad
 
         if frame.laser is not None:

@@ -612,9 +612,11 @@ LAB_END_WALLS_M = (-4.37, 4.16)
 LAB_BOX_A = Box(-0.78, -0.76, 0.46, 0.89)
 LAB_BOX_B = Box(-3.82, -3.36, 0.19, 0.87)  # the largest other empty region less 0.22 m [data][G]
 LAB_FAN_BEHIND_M = 0.6  # fan 1's face behind the source along its heading, as -v1 [G]
-# fan 1 blows 27 deg off the axis toward the lower wall: the lab's robots surge upwind at
-# 199-235 deg + 180 within 2 m of the source (their "In" steps; 217 deg pooled) [data]
-LAB_FAN1_TILT_DEG = 27.0
+# fan 1 blows 5 deg off the axis toward the lower wall. With the lab's own conversion of the
+# wind's angle (controller.wind.world_from_reading) its robots' upwind headings near the
+# source cannot size it (any tilt of 0-20 deg gives them alike); over three seeds of the
+# one-fan comparison 5 deg met the most targets of 0, 5, 10, 15 and 27 deg [data][G]
+LAB_FAN1_TILT_DEG = 5.0
 LAB_FAN2_UPSTREAM_M = 2.5  # fan 2 this far along the axis before the source, as -v1 [G]
 LAB_MQ3_CLEAN_AIR_ADC = 480.0  # the lab's MQ-3 reads 480-488 [data: Static/olfactionData]
 # an LDS-02 beam without a return, per beam per scan: the lab's avoid flag is up in 17.6 %
@@ -684,21 +686,49 @@ def _rotated_box(
     )
 
 
-def _lab_scenario(scenario_id: str, description: str, two_fans: bool) -> Scenario:
+def _axis_meets(fan: FanSpec, line: tuple[float, float, float], along_m: tuple[float, float]):
+    """Whether the fan's jet axis meets the line a x + c y = d ahead of it, between the end
+    walls (`along_m`, positions along the room's axis)."""
+    a, c, d = line
+    ex, ey = math.cos(fan.heading_rad), math.sin(fan.heading_rad)
+    closing = a * ex + c * ey
+    if abs(closing) < 1e-12:
+        return False
+    t = (d - a * fan.x_m - c * fan.y_m) / closing
+    axis = math.radians(LAB_AXIS_DEG)
+    along = (fan.x_m + t * ex) * math.cos(axis) + (fan.y_m + t * ey) * math.sin(axis)
+    return t > 0.0 and along_m[0] < along < along_m[1]
+
+
+def _lab_scenario(
+    scenario_id: str,
+    description: str,
+    two_fans: bool,
+    fan1_tilt_deg: float = LAB_FAN1_TILT_DEG,
+) -> Scenario:
     """001's arena in the lab's frame: walls, boxes and fans as docs/lab.md derives them."""
     axis = math.radians(LAB_AXIS_DEG)
     ux, uy = math.cos(axis), math.sin(axis)
     sx, sy = _FUSION_PLUME.source_x_m, _FUSION_PLUME.source_y_m
     # fan 1: its face LAB_FAN_BEHIND_M behind the source, blowing down the room
-    # LAB_FAN1_TILT_DEG off the axis, toward the lower wall
-    blow = wrap_pi(axis + math.pi + math.radians(LAB_FAN1_TILT_DEG))
+    # fan1_tilt_deg off the axis, toward the lower wall
+    blow = wrap_pi(axis + math.pi + math.radians(fan1_tilt_deg))
     bx, by = -math.cos(blow), -math.sin(blow)  # from the source back to the fan
     f1 = (sx + LAB_FAN_BEHIND_M * bx, sy + LAB_FAN_BEHIND_M * by)
     bodies = [_rotated_box((f1[0] + 0.1 * bx, f1[1] + 0.1 * by), 0.2, 0.4, blow - math.pi)]
     fans = [_box_fan(f1[0], f1[1], blow, 0.0)]
-    # fan 1's image across the lower wall, the wall its tilted jet meets near x = 1.7 m: the
-    # two jets' sum has no flow through that wall and turns along it (method of images) [data]
-    images = (_mirrored_fan(fans[0], _line_point(*LAB_CENTRE_LOWER, -LAB_WALL_OFFSET_M)),)
+    # fan 1's image across a long wall its jet's axis meets inside the room: the two jets'
+    # sum has no flow through that wall and turns along it (method of images) [G]. At
+    # LAB_FAN1_TILT_DEG the axis reaches the far end wall first: no image
+    long_walls = (
+        _line_point(*LAB_CENTRE_LOWER, -LAB_WALL_OFFSET_M),
+        _line_point(*LAB_CENTRE_UPPER, LAB_WALL_OFFSET_M),
+    )
+    images = tuple(
+        _mirrored_fan(fans[0], wall)
+        for wall in long_walls
+        if _axis_meets(fans[0], wall, LAB_END_WALLS_M)
+    )
     walls = _lab_walls()
     if two_fans:
         # fan 2: against the lower wall, LAB_FAN2_UPSTREAM_M before the source, blowing across
