@@ -212,3 +212,13 @@ def test_one_points_region_code_is_the_arrays():
     scalar = [ARENA.region_code_at(a, b) for a, b in zip(x.tolist(), y.tolist())]
     assert scalar == ARENA.region_code(x, y).tolist()
     assert scalar[-3:] == [OUTSIDE] * 3
+
+
+def test_the_rasters_clearance_answers_disc_collisions_as_the_polygons_do():
+    rng = np.random.default_rng(11)
+    x, y = rng.uniform(-4.6, 4.6, 4000), rng.uniform(-1.4, 3.2, 4000)
+    radii = rng.uniform(0.0, 0.5, 4000)
+    got = [ARENA.disc_collides(a, b, r) for a, b, r in zip(x, y, radii, strict=True)]
+    exact = [ARENA.disc_collides_exact(a, b, r) for a, b, r in zip(x, y, radii, strict=True)]
+    assert got == exact
+    assert 0 < sum(got) < len(got)  # both answers occur

@@ -1,6 +1,7 @@
 """Farrell's meandering wind: stationary coloured noise whatever the step, gusts carried
 downstream, a mean that stays the mean, and refusal of an unstable grid."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -8,6 +9,7 @@ import pytest
 
 from osl_lite.params import ConfigError
 from osl_lite.sim.meander import ColouredNoise, MeanderingWind, MeanderParams, uniform_mean
+from osl_lite.sim.wind import FanSpec, WindField
 
 FARRELL = MeanderParams()
 
@@ -215,3 +217,29 @@ def test_the_adaptive_sub_step_follows_the_wind_on_the_grid():
     assert adaptive.max_step_s() == pytest.approx(0.5 * k / 2.5**2, rel=1e-9)
     fixed.perturbation[0, 20, 8] = 1.5  # the fixed rule ignores the gust
     assert fixed.max_step_s() == pytest.approx(0.5 * k / (1.0 + 3 * 0.474) ** 2, rel=1e-2)
+
+
+@pytest.mark.parametrize("rotation_deg", [0.0, 10.1])
+def test_one_points_wind_is_the_arrays_float_for_float(rotation_deg):
+    """The anemometer's scalar query and the puffs' array query agree to the last bit, on a
+    plain and a turned grid, inside it, beyond its edge and behind the fans."""
+    fans = WindField(
+        (FanSpec(x_m=3.6, y_m=1.5, heading_rad=math.pi), FanSpec(x_m=0.5, y_m=-0.9)),
+        (0.02, -0.01),
+    )
+    extents = {"x_min_m": -5.0, "x_max_m": 5.0, "y_min_m": -2.0, "y_max_m": 3.0}
+    grid = MeanderParams(**extents, nodes_x=41, nodes_y=21, diffusivity_m2ps=0.35)
+    wind = MeanderingWind(
+        fans.velocity_array,
+        dataclasses.replace(grid, noise_gain=0.3, rotation_deg=rotation_deg),
+        fans.velocity_at,
+    )
+    rng = np.random.default_rng(21)
+    wind.reset(rng)
+    for _ in range(30):
+        wind.step(0.1, rng)
+    x, y = rng.uniform(-6.0, 6.0, 300), rng.uniform(-3.0, 4.0, 300)
+    uv = wind.velocity_array(x, y)
+    scalar = np.array([wind.velocity_at(a, b) for a, b in zip(x, y, strict=True)])
+    assert np.std(uv[1]) > 0.01  # it meanders
+    assert np.array_equal(scalar.T, uv)

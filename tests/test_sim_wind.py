@@ -63,8 +63,8 @@ def test_scalar_velocity_matches_vector_velocity_with_meander():
     y = rng.uniform(-3.0, 3.0, 200)
     ux, uy = field.velocity(x, y)
     scalar = np.array([field.velocity_at(a, b) for a, b in zip(x, y)])
-    assert np.max(np.abs(scalar[:, 0] - ux)) < 1e-12
-    assert np.max(np.abs(scalar[:, 1] - uy)) < 1e-12
+    # float for float: a run's anemometer reads what the plume's puffs are carried by
+    assert np.array_equal(scalar[:, 0], ux) and np.array_equal(scalar[:, 1], uy)
     mean_ux, _ = field.mean_velocity(x, y)
     assert np.max(np.abs(mean_ux - ux)) > 1e-3  # the meander moved the jet
 

@@ -204,9 +204,15 @@ class MeanderingWind:
     in every scenario; the plume drops puffs at the arena's walls).
     """
 
-    def __init__(self, mean: MeanField, params: MeanderParams) -> None:
+    def __init__(
+        self,
+        mean: MeanField,
+        params: MeanderParams,
+        mean_at: Callable[[float, float], tuple[float, float]] | None = None,
+    ) -> None:
         self.params = params
         self._mean = mean
+        self._mean_at = mean_at  # `mean` at one point, float for float, if it has that form
         p = params
         self.x_nodes_m = np.linspace(p.x_min_m, p.x_max_m, p.nodes_x)
         self.y_nodes_m = np.linspace(p.y_min_m, p.y_max_m, p.nodes_y)
@@ -243,7 +249,9 @@ class MeanderingWind:
         self._h_calm_s = p.max_step_s(0.0)  # every limit but advection's
         self._ramp_x = np.linspace(0.0, 1.0, p.nodes_x)
         self._ramp_y = np.linspace(0.0, 1.0, p.nodes_y)
-        self.perturbation = np.zeros_like(self._mean_grid)  # u' on the nodes (2, nx, ny)
+        self.perturbation = np.zeros(self._mean_grid.shape)  # u' on the nodes (2, nx, ny)
+        self._flat = self.perturbation.reshape(2, -1)  # the same memory, nodes flattened
+        self._scratch = np.empty_like(self._mean_grid)  # max_step_s's working array
 
     # ----------------------------------------------------------------- dynamics
     def reset(self, rng: np.random.Generator) -> None:
@@ -267,8 +275,10 @@ class MeanderingWind:
         """h_max of the module docstring [s]: fixed, or for the wind on the grid now."""
         if not self.params.adaptive_substep:
             return self._h_fixed_s
-        u, v = self._mean_grid[0] + self.perturbation[0], self._mean_grid[1] + self.perturbation[1]
-        peak_sq = float(np.max(u * u + v * v))
+        # |U + u'|^2 on the nodes, in one scratch array: (u, v) squared, then u^2 + v^2
+        total = np.add(self._mean_grid, self.perturbation, out=self._scratch)
+        total *= total
+        peak_sq = float(np.add(total[0], total[1], out=total[0]).max())
         if peak_sq == 0.0:
             return self._h_calm_s
         return min(self._h_calm_s, 0.5 * self.params.diffusivity_m2ps / peak_sq)
@@ -312,27 +322,37 @@ class MeanderingWind:
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
         # (x_g, y_g) = R(-rotation) (x, y); u' back onto the map's axes by R(rotation)
-        uv = self._grid_perturbation_at(c * x + s * y, c * y - s * x)
-        u, v = uv[0].copy(), uv[1]
-        uv[0] *= c
-        uv[0] -= s * v
+        grid_x = c * x
+        grid_x += s * y
+        grid_y = c * y
+        grid_y -= s * x
+        uv = self._grid_perturbation_at(grid_x, grid_y)
+        u, v = uv[0], uv[1]
+        s_v, s_u = s * v, s * u
+        u *= c
+        u -= s_v
         v *= c
-        v += s * u
+        v += s_u
         return uv
 
     def _grid_perturbation_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Bilinear u' at points of the grid's frame, on its axes. (2, ...) [m/s]."""
         p = self.params
-        fx = np.clip((np.asarray(x, dtype=float) - p.x_min_m) / self._dx, 0.0, p.nodes_x - 1)
-        fy = np.clip((np.asarray(y, dtype=float) - p.y_min_m) / self._dy, 0.0, p.nodes_y - 1)
+        fx = (np.asarray(x, dtype=float) - p.x_min_m) / self._dx
+        fx = np.minimum(np.maximum(fx, 0.0, out=fx), p.nodes_x - 1, out=fx)
+        fy = (np.asarray(y, dtype=float) - p.y_min_m) / self._dy
+        fy = np.minimum(np.maximum(fy, 0.0, out=fy), p.nodes_y - 1, out=fy)
         i = np.minimum(fx.astype(np.intp), p.nodes_x - 2)
         j = np.minimum(fy.astype(np.intp), p.nodes_y - 2)
         tx, ty = fx - i, fy - j
-        f = self.perturbation
+        # node (i, j) of the flattened grid, and its neighbours (i, j+1), (i+1, j), (i+1, j+1)
+        k = i * p.nodes_y
+        k += j
+        f = self._flat
+        f00, f01 = f.take(k, axis=1), f.take(k + 1, axis=1)
+        f10, f11 = f.take(k + p.nodes_y, axis=1), f.take(k + (p.nodes_y + 1), axis=1)
         # (1-tx)(1-ty) f00 + tx (1-ty) f10 + (1-tx) ty f01 + tx ty f11
-        return (1.0 - tx) * ((1.0 - ty) * f[:, i, j] + ty * f[:, i, j + 1]) + tx * (
-            (1.0 - ty) * f[:, i + 1, j] + ty * f[:, i + 1, j + 1]
-        )
+        return (1.0 - tx) * ((1.0 - ty) * f00 + ty * f01) + tx * ((1.0 - ty) * f10 + ty * f11)
 
     def velocity_array(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Wind as one fresh (2, ...) array [ux; uy] [m/s] (the plume's fast path)."""
@@ -351,9 +371,39 @@ class MeanderingWind:
         return uv[0], uv[1]
 
     def velocity_at(self, x: float, y: float) -> tuple[float, float]:
-        """Wind (ux, uy) [m/s] at one point."""
-        uv = self.velocity_array(np.array([x]), np.array([y]))
-        return float(uv[0, 0]), float(uv[1, 0])
+        """Wind (ux, uy) [m/s] at one point: `velocity_array`'s, in scalar math when the
+        mean flow has its one-point form (`mean_at`)."""
+        if self._mean_at is None:
+            uv = self.velocity_array(np.array([x]), np.array([y]))
+            return float(uv[0, 0]), float(uv[1, 0])
+        ux, uy = self._mean_at(x, y)
+        pu, pv = self._perturbation_at_point(x, y)
+        return ux + pu, uy + pv
+
+    def _perturbation_at_point(self, x: float, y: float) -> tuple[float, float]:
+        """`_perturbation_at` of one point, operation for operation in scalar code."""
+        if not self._turned:
+            return self._grid_perturbation_at_point(x, y)
+        c, s = self._cos, self._sin
+        u, v = self._grid_perturbation_at_point(c * x + s * y, c * y - s * x)
+        return u * c - s * v, v * c + s * u
+
+    def _grid_perturbation_at_point(self, x: float, y: float) -> tuple[float, float]:
+        """`_grid_perturbation_at` of one point, operation for operation in scalar code."""
+        p = self.params
+        fx = min(max((x - p.x_min_m) / self._dx, 0.0), float(p.nodes_x - 1))
+        fy = min(max((y - p.y_min_m) / self._dy, 0.0), float(p.nodes_y - 1))
+        i, j = min(int(fx), p.nodes_x - 2), min(int(fy), p.nodes_y - 2)
+        tx, ty = fx - i, fy - j
+        k = i * p.nodes_y + j
+        out = []
+        for row in self._flat:
+            f00, f01 = float(row[k]), float(row[k + 1])
+            f10, f11 = float(row[k + p.nodes_y]), float(row[k + p.nodes_y + 1])
+            out.append(
+                (1.0 - tx) * ((1.0 - ty) * f00 + ty * f01) + tx * ((1.0 - ty) * f10 + ty * f11)
+            )
+        return out[0], out[1]
 
 
 def grid_frame_extents(

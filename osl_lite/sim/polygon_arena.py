@@ -100,13 +100,17 @@ class PolygonArena:
         return code
 
     @cached_property
-    def _raster(self) -> tuple[float, float, int, int, np.ndarray, np.ndarray]:
-        """(x0, y0, nx, ny, codes (nx, ny), edge (nx, ny)): per RASTER_M cell, its one
-        region's code; where one polygon's edge passes through the cell, MIXED - j (j = 0
-        the walls, k + 1 obstacle k); where several do, MIXED_SEVERAL. `edge` is the row of
-        `segments` of the one edge near the cell, or -1 (none, or more than one). A border
-        of OUTSIDE cells, wholly beyond the walls' bounding box, is where every point off
-        the raster is looked up."""
+    def _raster(self) -> tuple[float, float, int, int, np.ndarray, np.ndarray, np.ndarray]:
+        """(x0, y0, nx, ny, codes, edge, clearance), each array (nx, ny) raveled.
+
+        `codes`: per RASTER_M cell, its one region's code; where one polygon's edge passes
+        through the cell, MIXED - j (j = 0 the walls, k + 1 obstacle k); where several do,
+        MIXED_SEVERAL. `edge`: the row of `segments` of the one edge near the cell, or -1
+        (none, or more than one). A border of OUTSIDE cells, wholly beyond the walls'
+        bounding box, is where every point off the raster is looked up. `clearance`: for a
+        free cell, a lower bound [m] on the distance from any of its points to every edge
+        (its centre's less `reach`), else -inf.
+        """
         x0, x1, y0, y1 = self.walls.bounds_m
         x0, y0 = x0 - RASTER_M, y0 - RASTER_M
         nx = math.ceil((x1 - x0) / RASTER_M) + 2
@@ -118,8 +122,11 @@ class PolygonArena:
         # a cell is one region when no edge comes within half its diagonal of its centre
         reach = 0.5 * math.sqrt(2.0) * RASTER_M * (1.0 + 1e-6)
         near = np.zeros(codes.shape, dtype=np.int16)
+        nearest = np.full(codes.shape, math.inf)  # to any edge, from the cell's centre [m]
         for j, poly in enumerate((self.walls, *self.obstacles)):
-            crossed = poly.boundary_distance_m(gx, gy) <= reach
+            distance = poly.boundary_distance_m(gx, gy)
+            np.minimum(nearest, distance, out=nearest)
+            crossed = distance <= reach
             codes[crossed] = np.where(near[crossed] > 0, MIXED_SEVERAL, MIXED - j)
             near[crossed] += 1
         edges_near = np.zeros(codes.shape, dtype=np.int16)
@@ -133,7 +140,10 @@ class PolygonArena:
             border[...] = OUTSIDE
         codes.setflags(write=False)
         edge.setflags(write=False)
-        return x0, y0, nx, ny, codes.ravel(), edge.ravel()
+        # no point of a cell is nearer an edge than its centre's distance less `reach`
+        clearance = np.where(codes == FREE, nearest - reach, -math.inf)
+        clearance.setflags(write=False)
+        return x0, y0, nx, ny, codes.ravel(), edge.ravel(), clearance.ravel()
 
     @cached_property
     def _edge_sides(self) -> np.ndarray:
@@ -156,7 +166,7 @@ class PolygonArena:
     def region_code(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """`region_code_exact`, through the raster (the same codes, tested, but for a point
         exactly on an edge, which may get either side's, as the rectangle arena's)."""
-        x0, y0, nx, ny, codes, edge = self._raster
+        x0, y0, nx, ny, codes, edge, _ = self._raster
         # the cell (i, j), off the raster (or not a number) the nearest border cell
         fx = np.asarray(x, dtype=float) - x0
         fx /= RASTER_M
@@ -187,7 +197,7 @@ class PolygonArena:
 
     def region_code_at(self, x: float, y: float) -> int:
         """`region_code` of one point, in scalar code (the same raster and edge sides)."""
-        x0, y0, nx, ny, codes, edge = self._raster
+        x0, y0, nx, ny, codes, edge, _ = self._raster
         i = math.floor((x - x0) / RASTER_M) if math.isfinite(x) else -1
         j = math.floor((y - y0) / RASTER_M) if math.isfinite(y) else -1
         if not (0 <= i < nx and 0 <= j < ny):
@@ -231,7 +241,19 @@ class PolygonArena:
         return ~self.inside_walls(x, y) | self.inside_box(x, y)
 
     def disc_collides(self, x: float, y: float, radius_m: float) -> bool:
-        """True when a disc of `radius_m` at (x, y) touches a wall or overlaps an obstacle."""
+        """True when a disc of `radius_m` at (x, y) touches a wall or overlaps an obstacle.
+
+        A disc in a free raster cell whose clearance exceeds its radius touches nothing (the
+        robot's every step asks: one look-up); the polygons answer the rest."""
+        x0, y0, nx, ny, _, _, clearance = self._raster
+        if math.isfinite(x) and math.isfinite(y):
+            i, j = math.floor((x - x0) / RASTER_M), math.floor((y - y0) / RASTER_M)
+            if 0 <= i < nx and 0 <= j < ny and clearance[i * ny + j] > radius_m:
+                return False
+        return self.disc_collides_exact(x, y, radius_m)
+
+    def disc_collides_exact(self, x: float, y: float, radius_m: float) -> bool:
+        """`disc_collides` by the polygons alone."""
         if not self.walls.contains_point(x, y) or self.walls.boundary_distance_at(x, y) <= radius_m:
             return True
         return any(o.disc_touches(x, y, radius_m) for o in self.obstacles)

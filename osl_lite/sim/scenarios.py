@@ -224,7 +224,7 @@ def make_wind(scenario: Scenario) -> WindField | MeanderingWind | EddyingWind:
     )
     if scenario.meander is not None:
         # the jets' steady field (nominal headings; a meander variant's fans carry no swing)
-        wind = MeanderingWind(wind.velocity_array, scenario.meander)
+        wind = MeanderingWind(wind.velocity_array, scenario.meander, wind.velocity_at)
     if scenario.eddies is not None:
         wind = EddyingWind(wind, scenario.eddies)
     return wind

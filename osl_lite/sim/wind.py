@@ -138,24 +138,12 @@ class WindField:
         return uv[0], uv[1]
 
     def velocity_at(self, x: float, y: float) -> tuple[float, float]:
-        """Wind (ux, uy) [m/s] at one point, in scalar math (cheaper than arrays of one)."""
-        ux, uy = self.background_mps
+        """Wind (ux, uy) [m/s] at one point, in scalar math (cheaper than arrays of one):
+        float for float `velocity_array`'s (`_field_at`)."""
+        ux, uy = _field_at(self._jets, self.background_mps, x, y)
         if self.circulation is not None:
-            gx, gy = self.circulation.velocity_at(x, y)
-            ux, uy = ux + gx, uy + gy
-        for px, py, c, s, speed, bd, spread, half_d in self._jets:
-            dx, dy = x - px, y - py
-            axial = dx * c + dy * s
-            if axial <= 0.0 or speed == 0.0:
-                continue
-            lateral = -dx * s + dy * c
-            # U_c = min(U, U B D / s);  b = max(S s, D / 2)
-            centre = speed * min(1.0, bd / axial)
-            half_width = max(spread * axial, half_d)
-            # u = U_c exp(-ln2 (n / b)^2)
-            u = centre * math.exp(-LN2 * (lateral / half_width) ** 2)
-            ux += u * c
-            uy += u * s
+            gyre = self.circulation.velocity_array(np.array([x]), np.array([y]))
+            ux, uy = ux + float(gyre[0, 0]), uy + float(gyre[1, 0])
         return ux, uy
 
     def _total(
@@ -227,3 +215,29 @@ def _field(
         ux += centre * c
         uy += centre * s
     return uv
+
+
+def _field_at(
+    jets: tuple[tuple[float, ...], ...], background_mps: tuple[float, float], x: float, y: float
+) -> tuple[float, float]:
+    """`_field` at one point in scalar code: its operations in its order, and numpy's exp
+    (which differs from math.exp in the last bit of a few per cent of arguments), so that
+    a one-point query reads what the array would."""
+    ux, uy = background_mps
+    for px, py, c, s, speed, bd, spread, half_d in jets:
+        if speed == 0.0:
+            continue
+        dx, dy = x - px, y - py
+        axial = dx * c + dy * s
+        if not axial > 0.0:  # behind the fan: _field's centre times 0
+            continue
+        axial = max(axial, 1e-9)
+        lateral = dy * c - dx * s
+        # b = max(S s, D / 2);  (n / b)^2
+        n = lateral / max(axial * spread, half_d)
+        profile = float(np.exp(n * n * -LN2))
+        # U_c = min(U, U B D / s)
+        centre = min((1.0 / axial) * (speed * bd), speed) * profile
+        ux += centre * c
+        uy += centre * s
+    return ux, uy
