@@ -80,12 +80,17 @@ def test_fan_1_blows_down_the_room_tilted_and_fan_2_across_the_lower_wall():
     assert offsets.max() == pytest.approx(0.2, abs=1e-9)
 
 
-def test_fan_1_at_its_tilt_meets_no_long_wall_so_has_no_image():
-    assert all(get_scenario(i).image_fans == () for i in V3_IDS)
-    # tilted further, its axis meets the lower wall (toward it) or the upper (away)
-    assert len(_lab_scenario("t", "t", False, fan1_tilt_deg=27.0).image_fans) == 1
-    (image,) = _lab_scenario("t", "t", False, fan1_tilt_deg=-40.0).image_fans
-    assert image.y_m > 3.5  # beyond the upper wall
+def test_fan_1_has_its_image_beyond_the_long_wall_its_axis_meets():
+    # at its tilt, toward the upper wall, fan 1's axis meets that wall inside the room
+    assert LAB_FAN1_TILT_DEG < 0.0
+    for scenario_id in V3_IDS:
+        (image,) = get_scenario(scenario_id).image_fans
+        assert image.y_m > 3.5  # beyond the upper wall
+    # nearly along the axis it meets the far end wall first; tilted toward the lower wall,
+    # the lower wall
+    assert _lab_scenario("t", "t", False, fan1_tilt_deg=5.0).image_fans == ()
+    (image,) = _lab_scenario("t", "t", False, fan1_tilt_deg=27.0).image_fans
+    assert image.y_m < -1.0  # beyond the lower wall
 
 
 def test_a_jet_that_meets_the_lower_wall_and_its_image_blow_no_air_through_it():

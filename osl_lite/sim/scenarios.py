@@ -612,11 +612,18 @@ LAB_END_WALLS_M = (-4.37, 4.16)
 LAB_BOX_A = Box(-0.78, -0.76, 0.46, 0.89)
 LAB_BOX_B = Box(-3.82, -3.36, 0.19, 0.87)  # the largest other empty region less 0.22 m [data][G]
 LAB_FAN_BEHIND_M = 0.6  # fan 1's face behind the source along its heading, as -v1 [G]
-# fan 1 blows 5 deg off the axis toward the lower wall. With the lab's own conversion of the
-# wind's angle (controller.wind.world_from_reading) its robots' upwind headings near the
-# source cannot size it (any tilt of 0-20 deg gives them alike); over three seeds of the
-# one-fan comparison 5 deg met the most targets of 0, 5, 10, 15 and 27 deg [data][G]
-LAB_FAN1_TILT_DEG = 5.0
+# fan 1 blows 40 deg off the axis toward the upper wall (negative: away from the lower). Its
+# robots' upwind headings cannot size it (docs/lab.md); with the room's drift below, over the
+# one-fan comparison's five seeds -40 deg met 45 targets of 50, -30 deg 44 at most (34 of 40
+# at four), -20 deg 24 of 30 at three [data][G]
+LAB_FAN1_TILT_DEG = -40.0
+# the room's drift down its axis, as fast as the robots drive: where the room's air is slower
+# than the robot, the lab's upwind surge (globalWindDir = localWindDir - yaw) keeps whatever
+# heading it has, and a robot heading down the room drives on to the end wall; the lab's
+# olfaction-only robots never went there (0 of 16 runs; 0.0 % of their time beyond x = -3.4 m)
+# where 0.05 m/s left 6 of 40 simulated ones, 9.3 % of their time; at 0.08 m/s it is rarer,
+# not gone (docs/lab.md) [data][G]
+LAB_DRIFT_MPS = 0.08
 LAB_FAN2_UPSTREAM_M = 2.5  # fan 2 this far along the axis before the source, as -v1 [G]
 LAB_MQ3_CLEAN_AIR_ADC = 480.0  # the lab's MQ-3 reads 480-488 [data: Static/olfactionData]
 # an LDS-02 beam without a return, per beam per scan: the lab's avoid flag is up in 17.6 %
@@ -711,7 +718,7 @@ def _lab_scenario(
     ux, uy = math.cos(axis), math.sin(axis)
     sx, sy = _FUSION_PLUME.source_x_m, _FUSION_PLUME.source_y_m
     # fan 1: its face LAB_FAN_BEHIND_M behind the source, blowing down the room
-    # fan1_tilt_deg off the axis, toward the lower wall
+    # fan1_tilt_deg off the axis (positive toward the lower wall, negative toward the upper)
     blow = wrap_pi(axis + math.pi + math.radians(fan1_tilt_deg))
     bx, by = -math.cos(blow), -math.sin(blow)  # from the source back to the fan
     f1 = (sx + LAB_FAN_BEHIND_M * bx, sy + LAB_FAN_BEHIND_M * by)
@@ -719,7 +726,7 @@ def _lab_scenario(
     fans = [_box_fan(f1[0], f1[1], blow, 0.0)]
     # fan 1's image across a long wall its jet's axis meets inside the room: the two jets'
     # sum has no flow through that wall and turns along it (method of images) [G]. At
-    # LAB_FAN1_TILT_DEG the axis reaches the far end wall first: no image
+    # LAB_FAN1_TILT_DEG the axis meets the upper wall: one image beyond it
     long_walls = (
         _line_point(*LAB_CENTRE_LOWER, -LAB_WALL_OFFSET_M),
         _line_point(*LAB_CENTRE_UPPER, LAB_WALL_OFFSET_M),
@@ -759,7 +766,7 @@ def _lab_scenario(
         arena=arena,
         fans=tuple(fans),
         image_fans=images,
-        background_mps=(-0.05 * ux, -0.05 * uy),  # [G] as -v1: room drift down the axis
+        background_mps=(-LAB_DRIFT_MPS * ux, -LAB_DRIFT_MPS * uy),  # down the room's axis
         starts=_FUSION_STARTS,
         plume=_FUSION_PLUME,
         sensors=sensors,
