@@ -614,8 +614,8 @@ LAB_BOX_B = Box(-3.82, -3.36, 0.19, 0.87)  # the largest other empty region less
 LAB_FAN_BEHIND_M = 0.6  # fan 1's face behind the source along its heading, as -v1 [G]
 # fan 1 blows 40 deg off the axis toward the upper wall (negative: away from the lower). Its
 # robots' upwind headings cannot size it (docs/lab.md); with the room's drift below, over the
-# one-fan comparison's five seeds -40 deg met 45 targets of 50, -30 deg 44 at most (34 of 40
-# at four), -20 deg 24 of 30 at three [data][G]
+# one-fan comparison's five seeds -40 deg met 45 targets of 50, -30 deg 43, -20 deg 24 of 30
+# at three [data][G]
 LAB_FAN1_TILT_DEG = -40.0
 # the room's drift down its axis, as fast as the robots drive: where the room's air is slower
 # than the robot, the lab's upwind surge (globalWindDir = localWindDir - yaw) keeps whatever
