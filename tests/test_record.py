@@ -258,7 +258,12 @@ def test_an_emulated_run_with_a_camera_records_each_detected_frame_at_its_captur
         return plume_box(_ColumnDetector().detect(image), 0, image.shape[1])
 
     report = replay(recording, detect=lossless_enough)
-    assert report.vision_without_image <= 1
+    # the one capture that may precede the recorder may reach the controller at several
+    # steps (a loaded machine delivers it twice): count the steps that carry it
+    captures = [max(0, round(v.t_s * 1e9)) for v in delivered]
+    unrecorded = {c for c in captures if c not in images}
+    assert len(unrecorded) <= 1 and all(c < first_ns for c in unrecorded)
+    assert report.vision_without_image == sum(c in unrecorded for c in captures)
     assert report.vision_replaced == len(delivered) - report.vision_without_image
     assert report.identical  # the column survives JPEG: the same boxes, the same decisions
 
