@@ -319,20 +319,16 @@ class MeanderingWind:
         if not self._turned:
             return self._grid_perturbation_at(x, y)
         c, s = self._cos, self._sin
-        x = np.asarray(x, dtype=float)
-        y = np.asarray(y, dtype=float)
-        # (x_g, y_g) = R(-rotation) (x, y); u' back onto the map's axes by R(rotation)
-        grid_x = c * x
-        grid_x += s * y
-        grid_y = c * y
-        grid_y -= s * x
-        uv = self._grid_perturbation_at(grid_x, grid_y)
-        u, v = uv[0], uv[1]
-        s_v, s_u = s * v, s * u
-        u *= c
-        u -= s_v
-        v *= c
-        v += s_u
+        # (x_g, y_g) = R(-rotation) (x, y) = (c x + s y, c y - s x), as the rows
+        # (c x, -s x) + (s y, c y): the same floats, two array operations for four
+        grid = np.multiply.outer((c, -s), np.asarray(x, dtype=float))
+        grid += np.multiply.outer((s, c), np.asarray(y, dtype=float))
+        uv = self._grid_perturbation_at(grid[0], grid[1])
+        # u' back onto the map's axes by R(rotation): (c u - s v, c v + s u), as the rows
+        # c (u, v) + (-s v, s u)
+        swapped = uv[::-1] * np.reshape((-s, s), (2,) + (1,) * (uv.ndim - 1))
+        uv *= c
+        uv += swapped
         return uv
 
     def _grid_perturbation_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -146,12 +146,6 @@ class PolygonArena:
         return x0, y0, nx, ny, codes.ravel(), edge.ravel(), clearance.ravel()
 
     @cached_property
-    def _raster_edges(self) -> tuple[np.ndarray, np.ndarray]:
-        """The x and the y [m] where the raster's columns and rows meet, ascending."""
-        x0, y0, nx, ny, _, _, _ = self._raster
-        return x0 + RASTER_M * np.arange(1, nx), y0 + RASTER_M * np.arange(1, ny)
-
-    @cached_property
     def _edge_sides(self) -> np.ndarray:
         """(6, K) per row of `segments`: x0, y0, the edge vector (ex, ey), then the code
         left of it (inside its polygon) and right of it."""
@@ -172,14 +166,19 @@ class PolygonArena:
     def region_code(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """`region_code_exact`, through the raster (the same codes, tested, but for a point
         exactly on an edge, which may get either side's, as the rectangle arena's)."""
-        _, _, _, ny, codes, edge, _ = self._raster
-        x_edges, y_edges = self._raster_edges
-        # the cell (i, j) by binary search over the cells' edges: off the raster (or not a
-        # number) the border cell beyond it. A point on an edge may get either cell: both
-        # hold it (a cell's code holds within `reach` of its centre, past its sides)
-        cell = np.searchsorted(x_edges, x)
+        x0, y0, nx, ny, codes, edge, _ = self._raster
+        # the cell (i, j), off the raster (or not a number) the nearest border cell. By
+        # arithmetic, not a binary search over the cells' edges: within a trial a search's
+        # branches mispredict and cost ~9 us a step (a micro-benchmark that asks the same
+        # points again and again hides that). A point on a cells' edge may get either
+        # cell: both hold it (a cell's code holds within `reach` of its centre)
+        fx = np.asarray(x, dtype=float) - x0
+        fx /= RASTER_M
+        fy = np.asarray(y, dtype=float) - y0
+        fy /= RASTER_M
+        cell = np.fmin(np.fmax(fx, 0.0, out=fx), nx - 1, out=fx).astype(np.intp)
         cell *= ny
-        cell += np.searchsorted(y_edges, y)
+        cell += np.fmin(np.fmax(fy, 0.0, out=fy), ny - 1, out=fy).astype(np.intp)
         out = codes.take(cell)
         mixed = np.flatnonzero(out <= MIXED)
         if mixed.size == 0:

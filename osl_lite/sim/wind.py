@@ -83,6 +83,7 @@ class WindField:
         self.heading_offset_rad: tuple[float, ...] = (0.0,) * len(self.fans)
         self.intensity_offset: tuple[float, ...] = (0.0,) * len(self.fans)
         self._jets: tuple[tuple[float, ...], ...] = ()
+        self._table = _jet_table(())
         self._refresh()
 
     # ----------------------------------------------------------------- meander state
@@ -113,11 +114,13 @@ class WindField:
         self._refresh()
 
     def _refresh(self) -> None:
-        """Cache per fan: (x, y, cos h, sin h, U now, B D, S, D/2) with the current meander."""
+        """Cache per fan: (x, y, cos h, sin h, U now, B D, S, D/2) with the current meander,
+        and the blowing jets' table for `_field`."""
         self._jets = tuple(
             _jet(f, f.heading_rad + dh, f.exit_speed_mps * max(0.0, 1.0 + di))
             for f, dh, di in zip(self.fans, self.heading_offset_rad, self.intensity_offset)
         )
+        self._table = _jet_table(self._jets)
 
     def _mean_jets(self) -> tuple[tuple[float, ...], ...]:
         return tuple(_jet(f, f.heading_rad, f.exit_speed_mps) for f in self.fans)
@@ -125,16 +128,16 @@ class WindField:
     # ----------------------------------------------------------------- evaluation
     def velocity(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Wind (ux, uy) [m/s] at points (x, y) [m] with the current meander."""
-        uv = self._total(self._jets, x, y)
+        uv = self._total(self._table, x, y)
         return uv[0], uv[1]
 
     def velocity_array(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Wind as one fresh (2, ...) array [ux; uy] [m/s] (the plume's fast path)."""
-        return self._total(self._jets, x, y)
+        return self._total(self._table, x, y)
 
     def mean_velocity(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Wind (ux, uy) [m/s] without the meander (nominal headings and intensities)."""
-        uv = self._total(self._mean_jets(), x, y)
+        uv = self._total(_jet_table(self._mean_jets()), x, y)
         return uv[0], uv[1]
 
     def velocity_at(self, x: float, y: float) -> tuple[float, float]:
@@ -146,11 +149,9 @@ class WindField:
             ux, uy = ux + float(gyre[0, 0]), uy + float(gyre[1, 0])
         return ux, uy
 
-    def _total(
-        self, jets: tuple[tuple[float, ...], ...], x: np.ndarray, y: np.ndarray
-    ) -> np.ndarray:
+    def _total(self, table: JetTable, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """The jets and the drift, plus the room's gyre if there is one."""
-        uv = _field(jets, self.background_mps, x, y)
+        uv = _field(table, self.background_mps, x, y)
         if self.circulation is not None:
             uv += self.circulation.velocity_array(x, y)
         return uv
@@ -170,16 +171,40 @@ def _jet(fan: FanSpec, heading_rad: float, speed_mps: float) -> tuple[float, ...
     )
 
 
-def _field(
-    jets: tuple[tuple[float, ...], ...],
-    background_mps: tuple[float, float],
-    x: np.ndarray,
-    y: np.ndarray,
-) -> np.ndarray:
-    """Sum of the jets (each given as its cached tuple) plus the background, vectorised.
+@dataclass(frozen=True)
+class JetTable:
+    """The jets that blow (U > 0): each one's `_jet` tuple, and the same numbers as one
+    array, a column per jet, rows x, y, cos h, sin h, U, U B D, S, D/2 (`_field` takes
+    every jet at once: a few array operations a step, not a few per jet)."""
 
-    Returns a fresh (2, ...) array [ux; uy]. Written with in-place operations: this runs
-    once per plume step over every puff.
+    jets: tuple[tuple[float, ...], ...]
+    columns: np.ndarray  # (8, jets)
+
+
+def _jet_table(jets: tuple[tuple[float, ...], ...]) -> JetTable:
+    blowing = tuple(j for j in jets if j[4] != 0.0)
+    columns = (
+        np.array(
+            [
+                (px, py, c, s, speed, speed * bd, spread, half_d)
+                for px, py, c, s, speed, bd, spread, half_d in blowing
+            ],
+            dtype=float,
+        )
+        .reshape(len(blowing), 8)
+        .T.copy()
+    )
+    return JetTable(blowing, columns)
+
+
+def _field(
+    table: JetTable, background_mps: tuple[float, float], x: np.ndarray, y: np.ndarray
+) -> np.ndarray:
+    """Sum of the jets plus the background, vectorised over points and jets at once.
+
+    Returns a fresh (2, ...) array [ux; uy]. Each jet's numbers broadcast along the points
+    (arrays (jets, ...)); the jets are added to the background one by one, in their order.
+    Written with in-place operations: this runs once per plume step over every puff.
     """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -187,33 +212,35 @@ def _field(
     ux, uy = uv[0], uv[1]
     ux[...] = background_mps[0]
     uy[...] = background_mps[1]
-    for px, py, c, s, speed, bd, spread, half_d in jets:
-        if speed == 0.0:
-            continue
-        dx = x - px
-        dy = y - py
-        # s = r . d,  n = r x d
-        axial = dx * c
-        axial += dy * s
-        lateral = dy * c
-        lateral -= dx * s
-        ahead = axial > 0.0
-        np.maximum(axial, 1e-9, out=axial)
-        # b = max(S s, D / 2);  (n / b)^2
-        half_width = np.maximum(axial * spread, half_d)
-        lateral /= half_width
-        lateral *= lateral
-        lateral *= -LN2
-        profile = np.exp(lateral, out=lateral)
-        # U_c = min(U, U B D / s), zero behind the fan (s <= 0)
-        centre = np.reciprocal(axial, out=axial)
-        centre *= speed * bd
-        np.minimum(centre, speed, out=centre)
-        centre *= ahead
-        # u = U_c exp(-ln2 (n / b)^2) along the heading
-        centre *= profile
-        ux += centre * c
-        uy += centre * s
+    if not table.jets:
+        return uv
+    columns = table.columns.reshape(table.columns.shape + (1,) * x.ndim)
+    px, py, c, s, speed, speed_bd, spread, half_d = columns
+    dx = x - px
+    dy = y - py
+    # s = r . d,  n = r x d
+    axial = dx * c
+    axial += dy * s
+    lateral = dy * c
+    lateral -= dx * s
+    ahead = axial > 0.0
+    np.maximum(axial, 1e-9, out=axial)
+    # b = max(S s, D / 2);  (n / b)^2
+    half_width = np.maximum(axial * spread, half_d)
+    lateral /= half_width
+    lateral *= lateral
+    lateral *= -LN2
+    profile = np.exp(lateral, out=lateral)
+    # U_c = min(U, U B D / s), zero behind the fan (s <= 0)
+    centre = np.reciprocal(axial, out=axial)
+    centre *= speed_bd
+    np.minimum(centre, speed, out=centre)
+    centre *= ahead
+    # u = U_c exp(-ln2 (n / b)^2) along the heading
+    centre *= profile
+    for jet_u, jet in zip(centre, table.jets):
+        ux += jet_u * jet[2]
+        uy += jet_u * jet[3]
     return uv
 
 
