@@ -196,24 +196,43 @@ def cast_rays_to_segments(
     The equation is the module docstring's, vectorised over segments x beams; +inf where no
     segment is met within `max_range_m`.
     """
+    return cast_rays_to_columns(x, y, angles_rad, segment_columns(segments), max_range_m)
+
+
+SegmentColumns = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def segment_columns(segments: np.ndarray) -> SegmentColumns:
+    """Segments (K, 4) [x0, y0, x1, y1] as the columns (K, 1) that the ray cast needs: the
+    start a [m] and the vector e = b - a [m], (a_x, a_y, e_x, e_y); an arena keeps them."""
+    ax, ay, bx, by = (np.asarray(segments, dtype=float)[:, i : i + 1] for i in range(4))
+    return ax.copy(), ay.copy(), bx - ax, by - ay
+
+
+def cast_rays_to_columns(
+    x: float, y: float, angles_rad: np.ndarray, columns: SegmentColumns, max_range_m: float
+) -> np.ndarray:
+    """`cast_rays_to_segments` of the segments' `segment_columns`."""
     angles = np.asarray(angles_rad, dtype=float)
-    dist = np.full(angles.shape, math.inf)
-    if segments.shape[0] == 0:
-        return dist
+    ax, ay, ex, ey = columns
+    if ax.shape[0] == 0:
+        return np.full(angles.shape, math.inf)
     dx, dy = np.cos(angles), np.sin(angles)
-    ax, ay, bx, by = (segments[:, i : i + 1] for i in range(4))
-    ex, ey = bx - ax, by - ay
     qx, qy = ax - x, ay - y
     with np.errstate(divide="ignore", invalid="ignore"):
-        denom = dx * ey - dy * ex
+        # t = cross(a - p, e) / cross(d, e),  s = cross(a - p, d) / cross(d, e)
+        denom = dx * ey
+        denom -= dy * ex
         t = (qx * ey - qy * ex) / denom
         s = qx * dy
         s -= qy * dx
         s /= denom
     # a beam parallel to a segment (denom 0) gets s = +-inf or NaN, which fails 0 <= s <= 1
-    hit = (t > 0.0) & (s >= 0.0) & (s <= 1.0)
-    t = np.where(hit, t, math.inf).min(axis=0)
-    dist = np.where(t <= max_range_m, t, math.inf)
+    hit = t > 0.0
+    hit &= s >= 0.0
+    hit &= s <= 1.0
+    dist = np.minimum.reduce(t, axis=0, where=hit, initial=math.inf)
+    dist[~(dist <= max_range_m)] = math.inf
     return dist
 
 

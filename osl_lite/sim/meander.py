@@ -221,8 +221,10 @@ class MeanderingWind:
         turn = math.radians(p.rotation_deg)
         self._turned = turn != 0.0
         self._cos, self._sin = math.cos(turn), math.sin(turn)
+        c, s = self._cos, self._sin
+        # the rotations' factors as columns, for rows of points (`_perturbation_at`)
+        self._turn_columns = (np.array([[c], [-s]]), np.array([[s], [c]]), np.array([[-s], [s]]))
         if self._turned:  # U at the nodes' map positions, on the grid's axes
-            c, s = self._cos, self._sin
             u, v = mean(c * gx - s * gy, s * gx + c * gy)
             self._mean_grid = np.array([c * u + s * v, c * v - s * u])
         else:
@@ -252,6 +254,13 @@ class MeanderingWind:
         self.perturbation = np.zeros(self._mean_grid.shape)  # u' on the nodes (2, nx, ny)
         self._flat = self.perturbation.reshape(2, -1)  # the same memory, nodes flattened
         self._scratch = np.empty_like(self._mean_grid)  # max_step_s's working array
+        # the grid's origin [m], spacing [m], last node and last cell's first node, per axis
+        self._grid_columns = (
+            np.array([[p.x_min_m], [p.y_min_m]]),
+            np.array([[self._dx], [self._dy]]),
+            np.array([[p.nodes_x - 1.0], [p.nodes_y - 1.0]]),
+            np.array([[p.nodes_x - 2], [p.nodes_y - 2]], dtype=np.intp),
+        )
 
     # ----------------------------------------------------------------- dynamics
     def reset(self, rng: np.random.Generator) -> None:
@@ -316,39 +325,59 @@ class MeanderingWind:
     def _perturbation_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Bilinear u' at map points, on the map's axes; clamped to the grid outside it.
         (2, ...) [m/s]."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
         if not self._turned:
-            return self._grid_perturbation_at(x, y)
-        c, s = self._cos, self._sin
+            grid = np.empty((2,) + x.shape)
+            grid[0] = x
+            grid[1] = y
+            return self._grid_perturbation_at(grid)
+        along_x, along_y, back = self._turn_columns  # (c, -s), (s, c), (-s, s) as columns
+        if x.ndim != 1:
+            shape = (2,) + (1,) * x.ndim
+            along_x, along_y, back = (
+                along_x.reshape(shape),
+                along_y.reshape(shape),
+                back.reshape(shape),
+            )
         # (x_g, y_g) = R(-rotation) (x, y) = (c x + s y, c y - s x), as the rows
-        # (c x, -s x) + (s y, c y): the same floats, two array operations for four
-        grid = np.multiply.outer((c, -s), np.asarray(x, dtype=float))
-        grid += np.multiply.outer((s, c), np.asarray(y, dtype=float))
-        uv = self._grid_perturbation_at(grid[0], grid[1])
+        # (c x, -s x) + (s y, c y): the same floats, three array operations for six
+        grid = along_x * x
+        grid += along_y * y
+        uv = self._grid_perturbation_at(grid)
         # u' back onto the map's axes by R(rotation): (c u - s v, c v + s u), as the rows
         # c (u, v) + (-s v, s u)
-        swapped = uv[::-1] * np.reshape((-s, s), (2,) + (1,) * (uv.ndim - 1))
-        uv *= c
+        swapped = uv[::-1] * back
+        uv *= self._cos
         uv += swapped
         return uv
 
-    def _grid_perturbation_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Bilinear u' at points of the grid's frame, on its axes. (2, ...) [m/s]."""
-        p = self.params
-        fx = (np.asarray(x, dtype=float) - p.x_min_m) / self._dx
-        fx = np.minimum(np.maximum(fx, 0.0, out=fx), p.nodes_x - 1, out=fx)
-        fy = (np.asarray(y, dtype=float) - p.y_min_m) / self._dy
-        fy = np.minimum(np.maximum(fy, 0.0, out=fy), p.nodes_y - 1, out=fy)
-        i = np.minimum(fx.astype(np.intp), p.nodes_x - 2)
-        j = np.minimum(fy.astype(np.intp), p.nodes_y - 2)
-        tx, ty = fx - i, fy - j
+    def _grid_perturbation_at(self, grid: np.ndarray) -> np.ndarray:
+        """Bilinear u' at points of the grid's frame, the rows (x_g, y_g) of `grid`
+        (2, ...), on its axes. (2, ...) [m/s]."""
+        origin, spacing, last_node, last_cell = self._grid_columns
+        if grid.ndim != 2:
+            shape = (2,) + (1,) * (grid.ndim - 1)
+            origin, spacing = origin.reshape(shape), spacing.reshape(shape)
+            last_node, last_cell = last_node.reshape(shape), last_cell.reshape(shape)
+        # per axis the node index (x_g - x_min) / dx, clamped to the grid, its whole part
+        # (one cell short of the last node) and the fraction t past it
+        f = grid - origin
+        f /= spacing
+        np.minimum(np.maximum(f, 0.0, out=f), last_node, out=f)
+        node = np.minimum(f.astype(np.intp), last_cell)
+        f -= node
+        tx, ty = f[0], f[1]
         # node (i, j) of the flattened grid, and its neighbours (i, j+1), (i+1, j), (i+1, j+1)
-        k = i * p.nodes_y
-        k += j
-        f = self._flat
-        f00, f01 = f.take(k, axis=1), f.take(k + 1, axis=1)
-        f10, f11 = f.take(k + p.nodes_y, axis=1), f.take(k + (p.nodes_y + 1), axis=1)
+        ny = self.params.nodes_y
+        k = node[0] * ny
+        k += node[1]
+        flat = self._flat
+        f00, f01 = flat.take(k, axis=1), flat.take(k + 1, axis=1)
+        f10, f11 = flat.take(k + ny, axis=1), flat.take(k + (ny + 1), axis=1)
         # (1-tx)(1-ty) f00 + tx (1-ty) f10 + (1-tx) ty f01 + tx ty f11
-        return (1.0 - tx) * ((1.0 - ty) * f00 + ty * f01) + tx * ((1.0 - ty) * f10 + ty * f11)
+        rest_y = 1.0 - ty
+        return (1.0 - tx) * (rest_y * f00 + ty * f01) + tx * (rest_y * f10 + ty * f11)
 
     def velocity_array(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Wind as one fresh (2, ...) array [ux; uy] [m/s] (the plume's fast path)."""

@@ -23,7 +23,13 @@ from functools import cached_property
 
 import numpy as np
 
-from osl_lite.geometry import Polygon, cast_rays_to_segments, polygon_from_value
+from osl_lite.geometry import (
+    Polygon,
+    SegmentColumns,
+    cast_rays_to_columns,
+    polygon_from_value,
+    segment_columns,
+)
 from osl_lite.params import ConfigError
 from osl_lite.sim.arena import FREE, OUTSIDE
 
@@ -280,7 +286,11 @@ class PolygonArena:
         self, x: float, y: float, angles_rad: np.ndarray, max_range_m: float
     ) -> np.ndarray:
         """Distance [m] from (x, y) along each world angle to the first wall or obstacle edge."""
-        return cast_rays_to_segments(x, y, angles_rad, self.segments, max_range_m)
+        return cast_rays_to_columns(x, y, angles_rad, self._segment_columns, max_range_m)
+
+    @cached_property
+    def _segment_columns(self) -> SegmentColumns:
+        return segment_columns(self.segments)
 
     # ----------------------------------------------------------------- puffs
     def keep_out(
