@@ -83,6 +83,22 @@ def test_region_codes_through_the_raster_match_the_exact_ones():
     assert min(ARENA.region_code(x, y).tolist()) >= OUTSIDE
 
 
+def test_region_codes_of_points_in_any_shape_keep_it():
+    # a grid over the arena (many points near edges) and a small one across an edge (few),
+    # off the grid lines that would put points exactly on an edge (either side's code)
+    for gx, gy in (
+        np.meshgrid(np.linspace(-5.0, 5.0, 301) + 1.3e-3, np.linspace(-2.5, 4.0, 157) + 0.7e-3),
+        np.meshgrid(
+            np.linspace(-0.02, 0.02, 3) + ARENA.segments[0, 0] / 2 + ARENA.segments[0, 2] / 2,
+            np.linspace(-0.02, 0.02, 3) + ARENA.segments[0, 1] / 2 + ARENA.segments[0, 3] / 2,
+        ),
+    ):
+        codes = ARENA.region_code(gx, gy)
+        assert codes.shape == gx.shape
+        assert np.array_equal(codes, ARENA.region_code_exact(gx, gy))
+        assert len(set(codes.ravel().tolist())) > 1
+
+
 @settings(max_examples=40, deadline=None)
 @given(st.floats(-3.5, 3.5), st.floats(-0.2, 2.0), st.floats(-math.pi, math.pi))
 def test_rays_meet_what_a_march_meets(x, y, angle):

@@ -243,3 +243,7 @@ def test_one_points_wind_is_the_arrays_float_for_float(rotation_deg):
     scalar = np.array([wind.velocity_at(a, b) for a, b in zip(x, y, strict=True)])
     assert np.std(uv[1]) > 0.01  # it meanders
     assert np.array_equal(scalar.T, uv)
+    # points in any shape: the same winds in that shape
+    assert np.array_equal(
+        wind.velocity_array(x.reshape(20, 15), y.reshape(20, 15)), uv.reshape(2, 20, 15)
+    )

@@ -69,6 +69,21 @@ def test_scalar_velocity_matches_vector_velocity_with_meander():
     assert np.max(np.abs(mean_ux - ux)) > 1e-3  # the meander moved the jet
 
 
+def test_a_fan_that_does_not_blow_adds_nothing_and_points_keep_their_shape():
+    still = FanSpec(x_m=1.0, y_m=1.0, exit_speed_mps=0.0)
+    alone = WindField((FAN,), (0.05, -0.02))
+    both = WindField((FAN, still), (0.05, -0.02))
+    rng = np.random.default_rng(12)
+    x, y = rng.uniform(-2.0, 8.0, (6, 7)), rng.uniform(-3.0, 3.0, (6, 7))
+    uv = both.velocity_array(x, y)
+    assert uv.shape == (2, 6, 7)
+    assert np.array_equal(uv, alone.velocity_array(x, y))
+    assert np.array_equal(uv.reshape(2, -1), both.velocity_array(x.ravel(), y.ravel()))
+    assert np.array_equal(
+        WindField((), (0.05, -0.02)).velocity_array(x, y)[0], np.full((6, 7), 0.05)
+    )
+
+
 @pytest.mark.parametrize("dt_s", [0.1, 1.0])
 def test_ou_meander_has_its_stationary_sigma_whatever_the_step(dt_s):
     field = WindField((FAN,), (0.0, 0.0))

@@ -172,28 +172,38 @@ class PolygonArena:
     def region_code(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """`region_code_exact`, through the raster (the same codes, tested, but for a point
         exactly on an edge, which may get either side's, as the rectangle arena's)."""
-        x0, y0, nx, ny, codes, edge, _ = self._raster
-        # the cell (i, j), off the raster (or not a number) the nearest border cell. By
-        # arithmetic, not a binary search over the cells' edges: within a trial a search's
-        # branches mispredict and cost ~9 us a step (a micro-benchmark that asks the same
-        # points again and again hides that). A point on a cells' edge may get either
-        # cell: both hold it (a cell's code holds within `reach` of its centre)
-        fx = np.asarray(x, dtype=float) - x0
-        fx /= RASTER_M
-        fy = np.asarray(y, dtype=float) - y0
-        fy /= RASTER_M
-        cell = np.fmin(np.fmax(fx, 0.0, out=fx), nx - 1, out=fx).astype(np.intp)
-        cell *= ny
-        cell += np.fmin(np.fmax(fy, 0.0, out=fy), ny - 1, out=fy).astype(np.intp)
+        x = np.asarray(x, dtype=float)
+        if x.ndim != 1:  # the points in a row, the codes in their shape
+            shape = x.shape
+            return self.region_code(x.ravel(), np.asarray(y, dtype=float).ravel()).reshape(shape)
+        y = np.asarray(y, dtype=float)
+        _, _, _, ny, codes, edge, _ = self._raster
+        origin, last = self._raster_columns
+        # the cell (i, j) = ((x - x0) / RASTER_M, (y - y0) / RASTER_M), both axes at once;
+        # off the raster (or not a number) the nearest border cell. By arithmetic, not a
+        # binary search over the cells' edges: within a trial a search's branches
+        # mispredict and cost ~9 us a step (a micro-benchmark that asks the same points
+        # again and again hides that)
+        f = np.empty((2,) + x.shape)
+        f[0] = x
+        f[1] = y
+        f -= origin
+        f /= RASTER_M
+        ij = np.fmin(np.fmax(f, 0.0, out=f), last, out=f).astype(np.intp)
+        cell = ij[0] * ny
+        cell += ij[1]
         out = codes.take(cell)
         mixed = np.flatnonzero(out <= MIXED)
         if mixed.size == 0:
             return out
-        x = np.asarray(x, dtype=float)
-        y = np.asarray(y, dtype=float)
         if mixed.size <= SCALAR_MAX:  # a few points near an edge: scalar code is cheaper
-            for k, a, b in zip(mixed.tolist(), x.take(mixed).tolist(), y.take(mixed).tolist()):
-                out[k] = self.region_code_at(a, b)
+            for k, c, a, b in zip(
+                mixed.tolist(),
+                cell.take(mixed).tolist(),
+                x.take(mixed).tolist(),
+                y.take(mixed).tolist(),
+            ):
+                out[k] = self._mixed_cell_code(c, a, b)
             return out
         row = edge.take(cell.take(mixed))
         one = row >= 0
@@ -205,9 +215,15 @@ class PolygonArena:
             out[k] = self._exact_code_at(float(x[k]), float(y[k]))
         return out
 
+    @cached_property
+    def _raster_columns(self) -> tuple[np.ndarray, np.ndarray]:
+        """The raster's origin (x0, y0) [m] and its last cell (nx - 1, ny - 1), as columns."""
+        x0, y0, nx, ny, _, _, _ = self._raster
+        return np.array([[x0], [y0]]), np.array([[nx - 1.0], [ny - 1.0]])
+
     def region_code_at(self, x: float, y: float) -> int:
         """`region_code` of one point, in scalar code (the same raster and edge sides)."""
-        x0, y0, nx, ny, codes, edge, _ = self._raster
+        x0, y0, nx, ny, codes, _, _ = self._raster
         i = math.floor((x - x0) / RASTER_M) if math.isfinite(x) else -1
         j = math.floor((y - y0) / RASTER_M) if math.isfinite(y) else -1
         if not (0 <= i < nx and 0 <= j < ny):
@@ -215,7 +231,12 @@ class PolygonArena:
         code = int(codes[i * ny + j])
         if code > MIXED:
             return code
-        row = int(edge[i * ny + j])
+        return self._mixed_cell_code(i * ny + j, x, y)
+
+    def _mixed_cell_code(self, cell: int, x: float, y: float) -> int:
+        """The code of (x, y) in raster cell `cell`, one that an edge crosses: the side of
+        that edge's line when it is the only one near, else the polygons'."""
+        row = int(self._raster[5][cell])
         if row >= 0:
             ax, ay, ex, ey, left, right = self._edge_side_rows[row]
             return int(left if ex * (y - ay) - ey * (x - ax) > 0.0 else right)
