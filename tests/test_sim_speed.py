@@ -17,6 +17,15 @@ def test_each_tree_gets_its_factor_per_scenario_from_its_own_worker(load_tool):
     assert math.isfinite(factor) and factor > 1.0  # a 0.1 s step takes far less than 0.1 s
 
 
+def test_each_tree_is_judged_on_its_own_trials(load_tool):
+    sim_speed = load_tool("sim_speed")
+    a, b = Path("/a"), Path("/b")
+    fastest = {(a, "v3", 0): 1.0, (a, "v3", 1): 3.0, (b, "v3", 0): 2.0, (b, "v3", 1): 2.0}
+    # tree b's numerics differ: its searches last longer
+    simulated = {(a, "v3", 0): 100.0, (a, "v3", 1): 300.0, (b, "v3", 0): 100.0, (b, "v3", 1): 700.0}
+    assert sim_speed.factors(simulated, fastest) == {a: {"v3": 100.0}, b: {"v3": 200.0}}
+
+
 def test_the_command_prints_and_writes_the_factors_and_refuses_bad_input(
     load_tool, tmp_path, capsys
 ):

@@ -45,6 +45,9 @@ def worker() -> None:
         print(time.perf_counter() - began, report.time_s, flush=True)
 
 
+Trial = tuple[Path, str, int]  # (tree, scenario, seed)
+
+
 def measure(trees: list[Path], scenarios: tuple[str, ...], seeds: tuple[int, ...], passes: int):
     """{tree: {scenario: simulated s per wall s}}, by the fastest pass of each trial."""
     workers = {
@@ -58,8 +61,8 @@ def measure(trees: list[Path], scenarios: tuple[str, ...], seeds: tuple[int, ...
         )
         for tree in trees
     }
-    fastest: dict[tuple[Path, str, int], float] = {}
-    simulated: dict[tuple[str, int], float] = {}
+    fastest: dict[Trial, float] = {}
+    simulated: dict[Trial, float] = {}
     try:
         for done in range(passes):
             for scenario_id in scenarios:
@@ -75,18 +78,27 @@ def measure(trees: list[Path], scenarios: tuple[str, ...], seeds: tuple[int, ...
                         wall_s, sim_s = float(answer[0]), float(answer[1])
                         key = (tree, scenario_id, seed)
                         fastest[key] = min(fastest.get(key, float("inf")), wall_s)
-                        simulated[scenario_id, seed] = sim_s
+                        simulated[key] = sim_s
     finally:
         for process in workers.values():
             process.stdin.close()
             process.wait()
-    return {
-        tree: {
-            s: sum(simulated[s, k] for k in seeds) / sum(fastest[tree, s, k] for k in seeds)
-            for s in scenarios
-        }
-        for tree in trees
-    }
+    return factors(simulated, fastest)
+
+
+def factors(simulated: dict[Trial, float], fastest: dict[Trial, float]):
+    """{tree: {scenario: its trials' simulated s / their fastest wall s, summed}}: each
+    tree's own simulated seconds (a tree whose numerics differ runs other searches)."""
+    out: dict[Path, dict[str, float]] = {}
+    for tree, scenario_id, _ in fastest:
+        out.setdefault(tree, {})[scenario_id] = 0.0
+    for tree, by_scenario in out.items():
+        for scenario_id in by_scenario:
+            trials = [k for k in fastest if k[:2] == (tree, scenario_id)]
+            by_scenario[scenario_id] = sum(simulated[k] for k in trials) / sum(
+                fastest[k] for k in trials
+            )
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
