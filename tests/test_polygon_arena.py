@@ -221,6 +221,18 @@ def test_region_codes_beside_every_edge_match_the_exact_ones():
     assert np.array_equal(np.concatenate(few), exact[:4000])  # a few at a time
 
 
+def test_region_codes_of_points_as_rows_are_the_pairs():
+    """The plume's query, its puffs as the rows of one array (every fourth column, as in
+    its state), on the polygon arena and the rectangle one."""
+    rng = np.random.default_rng(6)
+    state = np.stack([rng.uniform(-5.0, 5.0, 4000), rng.uniform(-2.5, 4.0, 4000)])[:, ::4]
+    rectangle = Arena(-4.0, 4.0, -1.0, 2.0, boxes=(Box(0.0, 1.0, 0.0, 1.0),))
+    for arena in (ARENA, rectangle):
+        codes = arena.region_code_rows(state)
+        assert np.array_equal(codes, arena.region_code(state[0].copy(), state[1].copy()))
+        assert len(set(codes.tolist())) >= 3
+
+
 def test_one_points_region_code_is_the_arrays():
     rng = np.random.default_rng(5)
     x = np.concatenate([rng.uniform(-5.0, 5.0, 3000), [np.nan, np.inf, 1e9]])

@@ -113,7 +113,8 @@ def test_a_scenario_takes_a_gyre_from_its_config_table():
     with_gyre, without = make_wind(scenario), make_wind(base)
     x, y = np.array([-1.0, 2.0]), np.array([2.2, 0.1])
     added = np.stack(with_gyre.mean_velocity(x, y)) - np.stack(without.mean_velocity(x, y))
-    assert added == pytest.approx(scenario.circulation.velocity_array(x, y))
+    # -v3 reads the steady field from its table: the gyre at the 2.1 cm cell's centre
+    assert added == pytest.approx(scenario.circulation.velocity_array(x, y), abs=2e-3)
 
 
 def test_a_gyre_that_does_not_fill_the_room_is_refused_naming_the_keys():

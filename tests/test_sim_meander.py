@@ -219,10 +219,12 @@ def test_the_adaptive_sub_step_follows_the_wind_on_the_grid():
     assert fixed.max_step_s() == pytest.approx(0.5 * k / (1.0 + 3 * 0.474) ** 2, rel=1e-2)
 
 
+@pytest.mark.parametrize("subcells", [0, 12])
 @pytest.mark.parametrize("rotation_deg", [0.0, 10.1])
-def test_one_points_wind_is_the_arrays_float_for_float(rotation_deg):
+def test_one_points_wind_is_the_arrays_float_for_float(rotation_deg, subcells):
     """The anemometer's scalar query and the puffs' array query agree to the last bit, on a
-    plain and a turned grid, inside it, beyond its edge and behind the fans."""
+    plain and a turned grid, inside it, beyond its edge and behind the fans, with the mean
+    from the jets' formula and from its table."""
     fans = WindField(
         (FanSpec(x_m=3.6, y_m=1.5, heading_rad=math.pi), FanSpec(x_m=0.5, y_m=-0.9)),
         (0.02, -0.01),
@@ -231,7 +233,9 @@ def test_one_points_wind_is_the_arrays_float_for_float(rotation_deg):
     grid = MeanderParams(**extents, nodes_x=41, nodes_y=21, diffusivity_m2ps=0.35)
     wind = MeanderingWind(
         fans.velocity_array,
-        dataclasses.replace(grid, noise_gain=0.3, rotation_deg=rotation_deg),
+        dataclasses.replace(
+            grid, noise_gain=0.3, rotation_deg=rotation_deg, mean_subcells=subcells
+        ),
         fans.velocity_at,
     )
     rng = np.random.default_rng(21)
@@ -247,3 +251,49 @@ def test_one_points_wind_is_the_arrays_float_for_float(rotation_deg):
     assert np.array_equal(
         wind.velocity_array(x.reshape(20, 15), y.reshape(20, 15)), uv.reshape(2, 20, 15)
     )
+
+
+@pytest.mark.parametrize("rotation_deg", [0.0, 10.1])
+def test_the_mean_from_its_table_is_the_jets_at_each_cells_centre(rotation_deg):
+    """n x n cells a grid cell, each U at its centre: exact there, within the jets' gradient
+    times half a cell's diagonal elsewhere, and the meander added as without the table."""
+    fans = WindField((FanSpec(x_m=3.6, y_m=1.5, heading_rad=math.pi),), (0.02, -0.01))
+    grid = MeanderParams(
+        x_min_m=-5.0, x_max_m=5.0, y_min_m=-2.0, y_max_m=3.0, nodes_x=41, nodes_y=21,
+        diffusivity_m2ps=0.35, rotation_deg=rotation_deg,
+    )  # fmt: skip
+    exact = MeanderingWind(fans.velocity_array, grid, fans.velocity_at)
+    tabled = MeanderingWind(
+        fans.velocity_array, dataclasses.replace(grid, mean_subcells=12), fans.velocity_at
+    )
+    c, s = math.cos(math.radians(rotation_deg)), math.sin(math.radians(rotation_deg))
+    cell = 0.25 / 12
+    # the centres of cells (i, j) along y_g = 0.5 + (j + 1/2) cell, in the map frame
+    gx = -5.0 + (np.arange(0, 480, 7) + 0.5) * cell
+    gy = np.full(gx.shape, -2.0 + (120 + 0.5) * cell)
+    x, y = c * gx - s * gy, s * gx + c * gy
+    np.testing.assert_allclose(
+        np.stack(tabled.mean_velocity(x, y)), np.stack(exact.mean_velocity(x, y)), atol=1e-12
+    )
+    rng = np.random.default_rng(22)
+    x, y = rng.uniform(-2.0, 3.0, 5000), rng.uniform(-1.0, 2.5, 5000)
+    error = np.hypot(*(np.stack(tabled.mean_velocity(x, y)) - np.stack(exact.mean_velocity(x, y))))
+    assert 0.0 < np.sqrt(np.mean(error**2)) < 0.02  # [m/s], the jet's speed up to 1 m/s
+    for wind in (exact, tabled):
+        wind.reset(np.random.default_rng(23))
+        wind.step(1.0, np.random.default_rng(24))
+    assert np.array_equal(tabled.perturbation, exact.perturbation)  # the PDE's U: exact
+    meander = tabled.velocity_array(x, y) - np.stack(tabled.mean_velocity(x, y))
+    np.testing.assert_allclose(meander, tabled._perturbation_at(x, y), atol=1e-12)
+    assert np.std(meander) > 0.01
+
+
+def test_a_scenario_builds_its_mean_table_once():
+    from osl_lite.sim.scenarios import get_scenario, make_wind
+
+    v3 = get_scenario("fusion-turbulent-v3")
+    assert v3.meander.mean_subcells == 12
+    first, second = make_wind(v3), make_wind(v3)
+    assert first._table is second._table
+    assert not first._table.flags.writeable
+    assert make_wind(get_scenario("fusion-turbulent-v2"))._table is None  # -v2 as it was

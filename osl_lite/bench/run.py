@@ -5,7 +5,8 @@
   on the robot) over every step of simulated fusion searches: p50, p99, max.
 - sim_realtime_factor: simulated seconds per wall second for fusion trials on one core,
   the whole loop included (simulator physics, sensors, controller); sim_realtime_factor_v3
-  the same trials on the lab's polygon arena (fusion-turbulent-v3), in the same run.
+  the same trials on the lab's polygon arena (fusion-turbulent-v3), in the same run, the
+  two scenarios' trials taking turns and each trial's wall time the least of BENCH_PASSES.
 
 - policy: the learned policies' query time through onnxruntime (fnn_us, lstm_us) and as
   a plain numpy forward pass (numpy_fnn_us, numpy_lstm_us), batch 1, and one step of
@@ -26,6 +27,7 @@ names each group of figures (`BENCH_GROUPS`, in order) as it starts measuring it
 
 from __future__ import annotations
 
+import math
 import os
 import platform
 import time
@@ -34,7 +36,7 @@ from typing import Any
 
 from osl_lite.bench.stats import percentiles_us
 from osl_lite.controller import Controller
-from osl_lite.loop import SimBackend, run_loop
+from osl_lite.loop import LoopReport, SimBackend, run_loop
 from osl_lite.sim.env import OslEnv
 from osl_lite.sim.scenarios import get_scenario
 from osl_lite.trials import controller_config_for
@@ -42,43 +44,63 @@ from osl_lite.trials import controller_config_for
 BENCH_SCENARIO = "fusion-turbulent-v2"  # the meandering wind (factor >= 100)
 BENCH_SCENARIO_V3 = "fusion-turbulent-v3"  # the lab's polygon arena (docs/lab.md)
 BENCH_SEEDS = (0, 1, 2, 3, 4)  # one trial from each start pose
+# Each trial's least wall time of three passes: one pass of the five trials on a shared
+# 2-core machine scatters by +-15 % (the -v3 / -v2 ratio of single passes read 0.80-1.14
+# on one day), which hides what the two scenarios' figures are there to compare.
+BENCH_PASSES = 3
 
 
 def bench_fusion_trials() -> dict:
-    """The figures of `_fusion_trials` on BENCH_SCENARIO, and the factor on -v3 beside it."""
-    results = _fusion_trials(BENCH_SCENARIO)
-    v3 = _fusion_trials(BENCH_SCENARIO_V3)
-    results["sim_realtime_factor_v3"] = v3["sim_realtime_factor"]
-    results["sim_trials_v3"] = v3["sim_trials"]
+    """The figures of `_fusion_figures` on BENCH_SCENARIO, and the factor on -v3 beside it:
+    the two scenarios' trials taking turns, seed by seed, in each of BENCH_PASSES passes;
+    the controller's step times from the first pass."""
+    scenarios = (BENCH_SCENARIO, BENCH_SCENARIO_V3)
+    fastest_s: dict[tuple[str, int], float] = {}
+    simulated_s: dict[tuple[str, int], float] = {}
+    step_ns: dict[str, list[int]] = {s: [] for s in scenarios}
+    for done in range(BENCH_PASSES):
+        for seed in BENCH_SEEDS:
+            for scenario_id in scenarios:
+                wall_s, report = _fusion_trial(scenario_id, seed, keep_timings=done == 0)
+                key = (scenario_id, seed)
+                fastest_s[key] = min(fastest_s.get(key, math.inf), wall_s)
+                simulated_s[key] = report.time_s
+                step_ns[scenario_id].extend(report.step_ns)
+    figures = {
+        s: _fusion_figures(
+            s, [simulated_s[s, k] for k in BENCH_SEEDS], [fastest_s[s, k] for k in BENCH_SEEDS]
+        )
+        for s in scenarios
+    }
+    results = figures[BENCH_SCENARIO]
+    results["controller_step_us"] = percentiles_us(step_ns[BENCH_SCENARIO])
+    results["sim_realtime_factor_v3"] = figures[BENCH_SCENARIO_V3]["sim_realtime_factor"]
+    results["sim_trials_v3"] = figures[BENCH_SCENARIO_V3]["sim_trials"]
     return results
 
 
-def _fusion_trials(scenario_id: str) -> dict:
+def _fusion_trial(scenario_id: str, seed: int, keep_timings: bool) -> tuple[float, LoopReport]:
+    """One fusion search from start `seed`: (its loop's wall time [s], its report)."""
     scenario = get_scenario(scenario_id)
-    config = controller_config_for(scenario, {})
-    step_ns: list[int] = []
-    simulated_s = 0.0
-    wall_s = 0.0
-    for seed in BENCH_SEEDS:
-        env = OslEnv(scenario)
-        start_index = seed % len(scenario.starts)
-        # reset (plume spin-up) is set-up, not search time: keep it out of the factor
-        backend = SimBackend(env, seed=seed, start_index=start_index)
-        controller = Controller(config, "fusion")
-        began = time.perf_counter()
-        report = run_loop(controller, backend, keep_timings=True)
-        wall_s += time.perf_counter() - began
-        simulated_s += report.time_s
-        step_ns.extend(report.step_ns)
+    env = OslEnv(scenario)
+    # reset (plume spin-up) is set-up, not search time: keep it out of the factor
+    backend = SimBackend(env, seed=seed, start_index=seed % len(scenario.starts))
+    controller = Controller(controller_config_for(scenario, {}), "fusion")
+    began = time.perf_counter()
+    report = run_loop(controller, backend, keep_timings=keep_timings)
+    return time.perf_counter() - began, report
+
+
+def _fusion_figures(scenario_id: str, simulated_s: list[float], wall_s: list[float]) -> dict:
     return {
-        "controller_step_us": percentiles_us(step_ns),
-        "sim_realtime_factor": round(simulated_s / wall_s, 1),
+        "sim_realtime_factor": round(sum(simulated_s) / sum(wall_s), 1),
         "sim_trials": {
             "scenario": scenario_id,
             "method": "fusion",
             "seeds": list(BENCH_SEEDS),
-            "simulated_s": round(simulated_s, 1),
-            "wall_s": round(wall_s, 2),
+            "passes": BENCH_PASSES,
+            "simulated_s": round(sum(simulated_s), 1),
+            "wall_s": round(sum(wall_s), 2),
         },
     }
 
@@ -127,7 +149,10 @@ def run_benchmarks(announce: Callable[[str], None] = lambda name: None) -> dict:
             "cores": os.cpu_count(),
         },
     }
-    announce(f"controller_step_us, sim_realtime_factor ({len(BENCH_SEEDS)} fusion trials)")
+    announce(
+        f"controller_step_us, sim_realtime_factor ({len(BENCH_SEEDS)} fusion trials a "
+        f"scenario, the fastest of {BENCH_PASSES} passes)"
+    )
     results.update(bench_fusion_trials())
     results.update(bench_planners(announce))
     announce(
@@ -166,6 +191,8 @@ def markdown_table(bench: dict) -> str:
     step = bench["controller_step_us"]
     trials = bench["sim_trials"]
     machine = bench["machine"]
+    # a bench JSON from before BENCH_PASSES timed each trial once
+    passes = f", each trial's fastest of {trials['passes']} passes" if "passes" in trials else ""
     return "\n".join(
         [
             f"Measured on {machine['cpu']}, {machine['cores']} cores, Python {machine['python']}:",
@@ -178,7 +205,8 @@ def markdown_table(bench: dict) -> str:
             f"| `sim_realtime_factor` ({len(trials['seeds'])} {trials['method']} trials "
             "on one core, "
             f"{trials['scenario']}: simulated s "
-            f"per wall s; {trials['simulated_s']} simulated s in {trials['wall_s']} s) | >= 100 "
+            f"per wall s; {trials['simulated_s']} simulated s in {trials['wall_s']} s"
+            f"{passes}) | >= 100 "
             f"| {bench['sim_realtime_factor']:.0f} |",
         ]
     )

@@ -123,6 +123,10 @@ class Arena:
         cell += np.searchsorted(y_edges, y)
         return codes.take(cell)
 
+    def region_code_rows(self, points: np.ndarray) -> np.ndarray:
+        """`region_code` of points given as the rows (x, y) of one (2, n) array [m]."""
+        return self.region_code(points[0], points[1])
+
     def region_code_at(self, x: float, y: float) -> int:
         """`region_code` of one point, in scalar code (exact: strict inequalities)."""
         if not (self.x_min_m < x < self.x_max_m and self.y_min_m < y < self.y_max_m):

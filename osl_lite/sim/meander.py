@@ -31,8 +31,12 @@ perturbation alone is
 
 which for a uniform U is (1) exactly; for the jets it carries the meander along the jets
 and lets it displace them. Between grid nodes u' is bilinear; U is evaluated exactly where
-it is asked for, so a jet keeps its sharp edge. Spatial derivatives are centred finite
-differences, time steps explicit Euler, as in Farrell's and pompy's solvers.
+it is asked for, so a jet keeps its sharp edge; or, with `mean_subcells` n, U is read from
+a table of n x n cells a grid cell, each holding U at its centre (the -v3 arenas: n 12,
+2.1 cm cells; one look-up a puff where the jets' formula takes two dozen array operations;
+docs/lab.md gives its error), and u' is then summed as four weights times the four nodes
+(fewer operations, other roundings). Spatial derivatives are centred finite differences, time steps explicit
+Euler, as in Farrell's and pompy's solvers.
 
 The grid's axes may be turned from the map's (`rotation_deg`, counter-clockwise), so
 that a room lying at an angle in its map frame is covered by a grid along its walls
@@ -91,6 +95,9 @@ class MeanderParams(Params):
     )
     adaptive_substep: bool = param(
         False, "", None, None, "advection's step limit from the wind now (module docstring)"
+    )
+    mean_subcells: int = param(
+        0, "cells a node spacing", 0, 50, "U from a table of n x n cells a grid cell; 0 exact"
     )
 
     def __post_init__(self) -> None:
@@ -209,7 +216,10 @@ class MeanderingWind:
         mean: MeanField,
         params: MeanderParams,
         mean_at: Callable[[float, float], tuple[float, float]] | None = None,
+        table: np.ndarray | None = None,
     ) -> None:
+        """`table`: `mean_table(mean, params)`, when the caller keeps one (it is the same
+        for every wind of a scenario); built here when `mean_subcells` asks for one."""
         self.params = params
         self._mean = mean
         self._mean_at = mean_at  # `mean` at one point, float for float, if it has that form
@@ -261,6 +271,16 @@ class MeanderingWind:
             np.array([[p.nodes_x - 1.0], [p.nodes_y - 1.0]]),
             np.array([[p.nodes_x - 2], [p.nodes_y - 2]], dtype=np.intp),
         )
+        self._table = None  # U per table cell (2, cells), `mean_subcells` > 0
+        # a node's flat offsets to the corners of its cell: (i, j), (i, j+1), (i+1, j), (i+1, j+1)
+        self._corners = np.array([[0], [1], [p.nodes_y], [p.nodes_y + 1]], dtype=np.intp)
+        if p.mean_subcells:
+            self._table = mean_table(mean, p) if table is None else table
+            n = p.mean_subcells
+            self._table_rows = n * (p.nodes_y - 1)  # cells along y_g
+            self._table_last = np.array(
+                [[n * (p.nodes_x - 1) - 1], [n * (p.nodes_y - 1) - 1]], dtype=np.intp
+            )
 
     # ----------------------------------------------------------------- dynamics
     def reset(self, rng: np.random.Generator) -> None:
@@ -325,39 +345,53 @@ class MeanderingWind:
     def _perturbation_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Bilinear u' at map points, on the map's axes; clamped to the grid outside it.
         (2, ...) [m/s]."""
+        return self._wind_at(x, y, with_mean=False)
+
+    def _wind_at(self, x: np.ndarray, y: np.ndarray, with_mean: bool) -> np.ndarray:
+        """u' at map points (`_perturbation_at`), plus the table's U `with_mean`."""
+        uv, mean = self._grid_wind(self._grid_points(x, y), with_mean)
+        if self._turned:
+            # u' back onto the map's axes by R(rotation): (c u - s v, c v + s u), as the
+            # rows c (u, v) + (-s v, s u)
+            back = self._turn_columns[2]
+            swapped = uv[::-1] * (back if uv.ndim == 2 else back.reshape(_columns(uv.ndim)))
+            uv *= self._cos
+            uv += swapped
+        if mean is None:
+            return uv
+        mean += uv
+        return mean
+
+    def _grid_points(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Map points as the rows (x_g, y_g) of the grid's frame, (2, ...) [m]."""
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
         if not self._turned:
             grid = np.empty((2,) + x.shape)
             grid[0] = x
             grid[1] = y
-            return self._grid_perturbation_at(grid)
-        along_x, along_y, back = self._turn_columns  # (c, -s), (s, c), (-s, s) as columns
+            return grid
+        along_x, along_y, _ = self._turn_columns  # (c, -s), (s, c) as columns
         if x.ndim != 1:
-            shape = (2,) + (1,) * x.ndim
-            along_x, along_y, back = (
-                along_x.reshape(shape),
-                along_y.reshape(shape),
-                back.reshape(shape),
-            )
+            shape = _columns(x.ndim + 1)
+            along_x, along_y = along_x.reshape(shape), along_y.reshape(shape)
         # (x_g, y_g) = R(-rotation) (x, y) = (c x + s y, c y - s x), as the rows
         # (c x, -s x) + (s y, c y): the same floats, three array operations for six
         grid = along_x * x
         grid += along_y * y
-        uv = self._grid_perturbation_at(grid)
-        # u' back onto the map's axes by R(rotation): (c u - s v, c v + s u), as the rows
-        # c (u, v) + (-s v, s u)
-        swapped = uv[::-1] * back
-        uv *= self._cos
-        uv += swapped
-        return uv
+        return grid
 
     def _grid_perturbation_at(self, grid: np.ndarray) -> np.ndarray:
         """Bilinear u' at points of the grid's frame, the rows (x_g, y_g) of `grid`
         (2, ...), on its axes. (2, ...) [m/s]."""
+        return self._grid_wind(grid, False)[0]
+
+    def _grid_wind(self, grid: np.ndarray, with_mean: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """(`_grid_perturbation_at`, the table's U at the points on the map's axes
+        `with_mean`, else None), both (2, ...) [m/s]."""
         origin, spacing, last_node, last_cell = self._grid_columns
         if grid.ndim != 2:
-            shape = (2,) + (1,) * (grid.ndim - 1)
+            shape = _columns(grid.ndim)
             origin, spacing = origin.reshape(shape), spacing.reshape(shape)
             last_node, last_cell = last_node.reshape(shape), last_cell.reshape(shape)
         # per axis the node index (x_g - x_min) / dx, clamped to the grid, its whole part
@@ -365,6 +399,13 @@ class MeanderingWind:
         f = grid - origin
         f /= spacing
         np.minimum(np.maximum(f, 0.0, out=f), last_node, out=f)
+        mean = None
+        if with_mean:  # the table's cell: n per node spacing, the last one at the far edge
+            last = self._table_last if grid.ndim == 2 else self._table_last.reshape(shape)
+            cell = np.minimum((f * float(self.params.mean_subcells)).astype(np.intp), last)
+            index = cell[0] * self._table_rows
+            index += cell[1]
+            mean = self._table.take(index, axis=1)
         node = np.minimum(f.astype(np.intp), last_cell)
         f -= node
         tx, ty = f[0], f[1]
@@ -373,14 +414,27 @@ class MeanderingWind:
         k = node[0] * ny
         k += node[1]
         flat = self._flat
+        if with_mean:  # the bilinear sum as four weights times the four nodes (fewer operations)
+            corners = self._corners if k.ndim == 1 else self._corners.reshape((4,) + (1,) * k.ndim)
+            nodes = flat.take(k + corners, axis=1)  # (2, 4, ...): f00, f01, f10, f11
+            rest = 1.0 - f  # rows 1 - tx, 1 - ty
+            weights = np.empty((4,) + k.shape)
+            np.multiply(rest[0], rest[1], out=weights[0])
+            np.multiply(rest[0], ty, out=weights[1])
+            np.multiply(tx, rest[1], out=weights[2])
+            np.multiply(tx, ty, out=weights[3])
+            nodes *= weights
+            return np.add.reduce(nodes, axis=1), mean
         f00, f01 = flat.take(k, axis=1), flat.take(k + 1, axis=1)
         f10, f11 = flat.take(k + ny, axis=1), flat.take(k + (ny + 1), axis=1)
         # (1-tx)(1-ty) f00 + tx (1-ty) f10 + (1-tx) ty f01 + tx ty f11
         rest_y = 1.0 - ty
-        return (1.0 - tx) * (rest_y * f00 + ty * f01) + tx * (rest_y * f10 + ty * f11)
+        return (1.0 - tx) * (rest_y * f00 + ty * f01) + tx * (rest_y * f10 + ty * f11), mean
 
     def velocity_array(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Wind as one fresh (2, ...) array [ux; uy] [m/s] (the plume's fast path)."""
+        if self._table is not None:
+            return self._wind_at(x, y, with_mean=True)
         out = self._mean(x, y)
         out += self._perturbation_at(x, y)
         return out
@@ -391,33 +445,65 @@ class MeanderingWind:
         return uv[0], uv[1]
 
     def mean_velocity(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The mean flow U (ux, uy) [m/s], without the meander."""
-        uv = self._mean(x, y)
+        """The mean flow U (ux, uy) [m/s], without the meander (the table's, if it has one)."""
+        if self._table is not None:
+            uv = self._grid_wind(self._grid_points(x, y), True)[1]
+        else:
+            uv = self._mean(x, y)
         return uv[0], uv[1]
 
     def velocity_at(self, x: float, y: float) -> tuple[float, float]:
         """Wind (ux, uy) [m/s] at one point: `velocity_array`'s, in scalar math when the
-        mean flow has its one-point form (`mean_at`)."""
-        if self._mean_at is None:
+        mean flow has its one-point form (`mean_at`) or comes from the table."""
+        if self._table is not None:
+            ux, uy = self._table_at_point(x, y)
+        elif self._mean_at is None:
             uv = self.velocity_array(np.array([x]), np.array([y]))
             return float(uv[0, 0]), float(uv[1, 0])
-        ux, uy = self._mean_at(x, y)
-        pu, pv = self._perturbation_at_point(x, y)
+        else:
+            ux, uy = self._mean_at(x, y)
+        pu, pv = self._perturbation_at_point(x, y, weighted=self._table is not None)
         return ux + pu, uy + pv
 
-    def _perturbation_at_point(self, x: float, y: float) -> tuple[float, float]:
-        """`_perturbation_at` of one point, operation for operation in scalar code."""
-        if not self._turned:
-            return self._grid_perturbation_at_point(x, y)
-        c, s = self._cos, self._sin
-        u, v = self._grid_perturbation_at_point(c * x + s * y, c * y - s * x)
-        return u * c - s * v, v * c + s * u
+    def _table_at_point(self, x: float, y: float) -> tuple[float, float]:
+        """The table's U at one map point, as `_grid_perturbation_at` finds its cell."""
+        if self._turned:
+            c, s = self._cos, self._sin
+            x, y = c * x + s * y, c * y - s * x
+        fx, fy = self._node_coordinates_at(x, y)
+        p = self.params
+        n = p.mean_subcells
+        i = min(int(fx * float(n)), n * (p.nodes_x - 1) - 1)
+        j = min(int(fy * float(n)), n * (p.nodes_y - 1) - 1)
+        k = i * self._table_rows + j
+        return float(self._table[0, k]), float(self._table[1, k])
 
-    def _grid_perturbation_at_point(self, x: float, y: float) -> tuple[float, float]:
-        """`_grid_perturbation_at` of one point, operation for operation in scalar code."""
+    def _node_coordinates_at(self, x: float, y: float) -> tuple[float, float]:
+        """(x_g - x_min) / dx and (y_g - y_min) / dy of one grid-frame point, clamped to
+        the grid: `_grid_perturbation_at`'s f, in scalar code."""
         p = self.params
         fx = min(max((x - p.x_min_m) / self._dx, 0.0), float(p.nodes_x - 1))
         fy = min(max((y - p.y_min_m) / self._dy, 0.0), float(p.nodes_y - 1))
+        return fx, fy
+
+    def _perturbation_at_point(
+        self, x: float, y: float, weighted: bool = False
+    ) -> tuple[float, float]:
+        """`_perturbation_at` of one point, operation for operation in scalar code;
+        `weighted`, as `velocity_array` sums the nodes with the table."""
+        if not self._turned:
+            return self._grid_perturbation_at_point(x, y, weighted)
+        c, s = self._cos, self._sin
+        u, v = self._grid_perturbation_at_point(c * x + s * y, c * y - s * x, weighted)
+        return u * c - s * v, v * c + s * u
+
+    def _grid_perturbation_at_point(
+        self, x: float, y: float, weighted: bool = False
+    ) -> tuple[float, float]:
+        """`_grid_perturbation_at` of one point, operation for operation in scalar code
+        (`weighted`: `_grid_wind`'s sum with the table)."""
+        p = self.params
+        fx, fy = self._node_coordinates_at(x, y)
         i, j = min(int(fx), p.nodes_x - 2), min(int(fy), p.nodes_y - 2)
         tx, ty = fx - i, fy - j
         k = i * p.nodes_y + j
@@ -425,10 +511,35 @@ class MeanderingWind:
         for row in self._flat:
             f00, f01 = float(row[k]), float(row[k + 1])
             f10, f11 = float(row[k + p.nodes_y]), float(row[k + p.nodes_y + 1])
-            out.append(
-                (1.0 - tx) * ((1.0 - ty) * f00 + ty * f01) + tx * ((1.0 - ty) * f10 + ty * f11)
-            )
+            if weighted:
+                rx, ry = 1.0 - tx, 1.0 - ty
+                out.append(rx * ry * f00 + rx * ty * f01 + tx * ry * f10 + tx * ty * f11)
+            else:
+                out.append(
+                    (1.0 - tx) * ((1.0 - ty) * f00 + ty * f01) + tx * ((1.0 - ty) * f10 + ty * f11)
+                )
         return out[0], out[1]
+
+
+def _columns(ndim: int) -> tuple[int, ...]:
+    """The shape (2, 1, ...) of ndim axes: a column pair broadcast over points (2, ...)."""
+    return (2,) + (1,) * (ndim - 1)
+
+
+def mean_table(mean: MeanField, params: MeanderParams) -> np.ndarray:
+    """U [m/s] on the map's axes at the centres of `mean_subcells` x `mean_subcells` cells
+    a grid cell, (2, cells), cell (i, j) at i n (nodes_y - 1) + j; read-only."""
+    n = params.mean_subcells
+    dx, dy = params.spacing_m
+    gx = params.x_min_m + (np.arange(n * (params.nodes_x - 1)) + 0.5) * (dx / n)
+    gy = params.y_min_m + (np.arange(n * (params.nodes_y - 1)) + 0.5) * (dy / n)
+    gx, gy = np.meshgrid(gx, gy, indexing="ij")
+    turn = math.radians(params.rotation_deg)
+    c, s = math.cos(turn), math.sin(turn)
+    # the centres' map positions (x, y) = R(rotation) (x_g, y_g)
+    table = np.array(mean(c * gx - s * gy, s * gx + c * gy), dtype=float).reshape(2, -1)
+    table.setflags(write=False)
+    return table
 
 
 def grid_frame_extents(

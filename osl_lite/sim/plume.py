@@ -133,7 +133,7 @@ class PuffPlume:
             s[:3] += move  # rows x, y, z
             # reflection at the floor z = 0
             np.abs(z, out=z)
-            code = arena.region_code(x, y)
+            code = arena.region_code_rows(s[:2])  # rows x, y
             arena.keep_out(x, y, move[0], move[1], code)
             # r^2 += gamma dt
             s[_R2] += p.growth_m2ps * dt_s

@@ -176,7 +176,15 @@ class PolygonArena:
         if x.ndim != 1:  # the points in a row, the codes in their shape
             shape = x.shape
             return self.region_code(x.ravel(), np.asarray(y, dtype=float).ravel()).reshape(shape)
-        y = np.asarray(y, dtype=float)
+        points = np.empty((2,) + x.shape)
+        points[0] = x
+        points[1] = y
+        return self.region_code_rows(points)
+
+    def region_code_rows(self, points: np.ndarray) -> np.ndarray:
+        """`region_code` of points given as the rows (x, y) of one (2, n) array [m], as the
+        plume keeps its puffs (no copy into one)."""
+        x, y = points[0], points[1]
         _, _, _, ny, codes, edge, _ = self._raster
         origin, last = self._raster_columns
         # the cell (i, j) = ((x - x0) / RASTER_M, (y - y0) / RASTER_M), both axes at once;
@@ -184,10 +192,7 @@ class PolygonArena:
         # binary search over the cells' edges: within a trial a search's branches
         # mispredict and cost ~9 us a step (a micro-benchmark that asks the same points
         # again and again hides that)
-        f = np.empty((2,) + x.shape)
-        f[0] = x
-        f[1] = y
-        f -= origin
+        f = points - origin
         f /= RASTER_M
         ij = np.fmin(np.fmax(f, 0.0, out=f), last, out=f).astype(np.intp)
         cell = ij[0] * ny

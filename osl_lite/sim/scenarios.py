@@ -81,10 +81,13 @@ peaks ~60-100). The anemometer reads 0.06-0.3 m/s at the starts.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
+
+import numpy as np
 
 from osl_lite.angles import wrap_pi
 from osl_lite.geometry import Polygon
@@ -97,6 +100,7 @@ from osl_lite.sim.meander import (
     MeanderParams,
     arena_meander,
     grid_frame_extents,
+    mean_table,
 )
 from osl_lite.sim.plume import PlumeParams
 from osl_lite.sim.robot import RobotParams
@@ -224,10 +228,30 @@ def make_wind(scenario: Scenario) -> WindField | MeanderingWind | EddyingWind:
     )
     if scenario.meander is not None:
         # the jets' steady field (nominal headings; a meander variant's fans carry no swing)
-        wind = MeanderingWind(wind.velocity_array, scenario.meander, wind.velocity_at)
+        table = None
+        if scenario.meander.mean_subcells:
+            table = _steady_table(
+                scenario.fans + scenario.image_fans,
+                scenario.background_mps,
+                scenario.circulation,
+                scenario.meander,
+            )
+        wind = MeanderingWind(wind.velocity_array, scenario.meander, wind.velocity_at, table)
     if scenario.eddies is not None:
         wind = EddyingWind(wind, scenario.eddies)
     return wind
+
+
+@functools.lru_cache(maxsize=8)
+def _steady_table(
+    fans: tuple[FanSpec, ...],
+    background_mps: tuple[float, float],
+    circulation: RoomGyre | None,
+    meander: MeanderParams,
+) -> np.ndarray:
+    """`mean_table` of the jets' steady field, once per scenario and process: every trial's
+    wind reads the same table (read-only), 5-15 ms to build on -v3."""
+    return mean_table(WindField(fans, background_mps, circulation).velocity_array, meander)
 
 
 class UnknownScenario(KeyError):
@@ -635,6 +659,10 @@ LAB_LASER_DROPOUT = 0.027
 # robots' alike (G 0.2: 13 deg, 0.4: 39 deg) [data]. Both arenas: it is the room's.
 LAB_NOISE_GAIN = 0.3
 LAB_DETECTION_RANGE_M = 5.3  # the farthest first sightings of the fusion runs, 5.2 m [data]
+# The jets' steady field read from a table of n x n cells a meander cell: 12 gives 2.1 cm
+# cells, wind within 0.010 m/s rms of the jets' formula over the free floor (docs/lab.md),
+# for a third of the formula's cost a puff [G]
+LAB_MEAN_SUBCELLS = 12
 
 
 def _line_point(slope_deg: float, b_m: float, offset_m: float) -> tuple[float, float, float]:
@@ -774,8 +802,15 @@ def _lab_scenario(
     )
     # the meander's grid along the room's axis (a third fewer nodes than over its bounding
     # box), its sub-step from the wind now: G 0.3 would otherwise take a gust's step all
-    # the time (sim/meander.py) [G]
-    v3 = version_2(base, LAB_NOISE_GAIN, rotation_deg=LAB_AXIS_DEG, adaptive_substep=True)
+    # the time; the jets' steady field from a table of 2.1 cm cells (sim/meander.py,
+    # docs/lab.md) [G]
+    v3 = version_2(
+        base,
+        LAB_NOISE_GAIN,
+        rotation_deg=LAB_AXIS_DEG,
+        adaptive_substep=True,
+        mean_subcells=LAB_MEAN_SUBCELLS,
+    )
     return dataclasses.replace(v3, id=scenario_id, description=description)
 
 
