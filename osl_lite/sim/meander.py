@@ -276,11 +276,7 @@ class MeanderingWind:
         self._corners = np.array([[0], [1], [p.nodes_y], [p.nodes_y + 1]], dtype=np.intp)
         if p.mean_subcells:
             self._table = mean_table(mean, p) if table is None else table
-            n = p.mean_subcells
-            self._table_rows = n * (p.nodes_y - 1)  # cells along y_g
-            self._table_last = np.array(
-                [[n * (p.nodes_x - 1) - 1], [n * (p.nodes_y - 1) - 1]], dtype=np.intp
-            )
+            self._table_rows = p.mean_subcells * (p.nodes_y - 1) + 1  # cells along y_g
 
     # ----------------------------------------------------------------- dynamics
     def reset(self, rng: np.random.Generator) -> None:
@@ -400,9 +396,8 @@ class MeanderingWind:
         f /= spacing
         np.minimum(np.maximum(f, 0.0, out=f), last_node, out=f)
         mean = None
-        if with_mean:  # the table's cell: n per node spacing, the last one at the far edge
-            last = self._table_last if grid.ndim == 2 else self._table_last.reshape(shape)
-            cell = np.minimum((f * float(self.params.mean_subcells)).astype(np.intp), last)
+        if with_mean:  # the table's cell: n per node spacing (the far edges' own: `mean_table`)
+            cell = (f * float(self.params.mean_subcells)).astype(np.intp)
             index = cell[0] * self._table_rows
             index += cell[1]
             mean = self._table.take(index, axis=1)
@@ -472,10 +467,8 @@ class MeanderingWind:
             x, y = c * x + s * y, c * y - s * x
         fx, fy = self._node_coordinates_at(x, y)
         p = self.params
-        n = p.mean_subcells
-        i = min(int(fx * float(n)), n * (p.nodes_x - 1) - 1)
-        j = min(int(fy * float(n)), n * (p.nodes_y - 1) - 1)
-        k = i * self._table_rows + j
+        n = float(p.mean_subcells)
+        k = int(fx * n) * self._table_rows + int(fy * n)
         return float(self._table[0, k]), float(self._table[1, k])
 
     def _node_coordinates_at(self, x: float, y: float) -> tuple[float, float]:
@@ -528,7 +521,9 @@ def _columns(ndim: int) -> tuple[int, ...]:
 
 def mean_table(mean: MeanField, params: MeanderParams) -> np.ndarray:
     """U [m/s] on the map's axes at the centres of `mean_subcells` x `mean_subcells` cells
-    a grid cell, (2, cells), cell (i, j) at i n (nodes_y - 1) + j; read-only."""
+    a grid cell, (2, cells), cell (i, j) at i (n (nodes_y - 1) + 1) + j; read-only. One more
+    cell along each axis, a copy of the last, takes the grid's far edges (a point there
+    has i = n (nodes_x - 1)), so that a look-up needs no clamp."""
     n = params.mean_subcells
     dx, dy = params.spacing_m
     gx = params.x_min_m + (np.arange(n * (params.nodes_x - 1)) + 0.5) * (dx / n)
@@ -537,7 +532,8 @@ def mean_table(mean: MeanField, params: MeanderParams) -> np.ndarray:
     turn = math.radians(params.rotation_deg)
     c, s = math.cos(turn), math.sin(turn)
     # the centres' map positions (x, y) = R(rotation) (x_g, y_g)
-    table = np.array(mean(c * gx - s * gy, s * gx + c * gy), dtype=float).reshape(2, -1)
+    inner = np.array(mean(c * gx - s * gy, s * gx + c * gy), dtype=float)
+    table = np.pad(inner, ((0, 0), (0, 1), (0, 1)), mode="edge").reshape(2, -1)
     table.setflags(write=False)
     return table
 

@@ -198,7 +198,7 @@ class PolygonArena:
         cell = ij[0] * ny
         cell += ij[1]
         out = codes.take(cell)
-        mixed = np.flatnonzero(out <= MIXED)
+        mixed = (out <= MIXED).nonzero()[0]  # np.flatnonzero's, without its wrappers
         if mixed.size == 0:
             return out
         if mixed.size <= SCALAR_MAX:  # a few points near an edge: scalar code is cheaper
@@ -332,7 +332,7 @@ class PolygonArena:
         A puff still inside an obstacle after that stays at its old position. `code` is
         updated for the corrected positions.
         """
-        blocked = np.flatnonzero(code >= 0)
+        blocked = (code >= 0).nonzero()[0]
         if blocked.size == 0:
             return
         # Few puffs are blocked in a step: scalar code is cheaper than arrays of a handful

@@ -52,7 +52,9 @@ class Laser:
             # sigma = max(frac r, floor)
             sigma = np.maximum(p.noise_fraction * true_m, p.noise_floor_m)
             ranges = true_m + sigma * rng.standard_normal(p.n_beams)
-            ranges[~((ranges >= p.range_min_m) & (ranges <= p.range_max_m))] = np.nan
+            returned = ranges >= p.range_min_m
+            returned &= ranges <= p.range_max_m
         if p.dropout_rate > 0.0:  # drawn only then: the papers' arenas keep their streams
-            ranges[rng.random(p.n_beams) < p.dropout_rate] = np.nan
+            returned &= rng.random(p.n_beams) >= p.dropout_rate
+        ranges[~returned] = np.nan
         return LaserScan(ranges, 0.0, self._increment_rad, p.range_min_m, p.range_max_m)
