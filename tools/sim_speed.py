@@ -2,8 +2,9 @@
 
     python tools/sim_speed.py . ../before --passes 8
 
-`osl-lite bench` times its five fusion trials once: on a shared 2-core machine one pass of
-the same tree reads 240-305, which hides a change of a few per cent. This runs the same
+`osl-lite bench` measures one tree (each trial's fastest of `BENCH_PASSES`); two trees
+measured one after the other meet a shared 2-core machine in different moods (one pass of
+the same tree read 240-305), which hides a change of a few per cent. This runs the same
 trials (`osl_lite.bench.run`'s scenarios and seeds) in one worker process per tree, the
 trees taking turns trial by trial, and keeps for each trial the least wall time of all
 passes. Per tree it prints the simulated seconds per wall second on each scenario (what
